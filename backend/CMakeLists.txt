@@ -1,0 +1,1 @@
+perch_add_module(backend DEPS perch::core perch::factors Ceres::ceres)

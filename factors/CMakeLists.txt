@@ -1,0 +1,1 @@
+perch_add_module(factors DEPS perch::core Ceres::ceres)

@@ -1,0 +1,1 @@
+perch_add_module(frontend DEPS perch::core perch::mapping ${OpenCV_LIBS} opengv)

@@ -1,0 +1,1 @@
+perch_add_module(landing DEPS perch::core perch::mapping)

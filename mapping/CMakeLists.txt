@@ -1,0 +1,1 @@
+perch_add_module(mapping DEPS perch::core ${OpenCV_LIBS} perch_pcl)

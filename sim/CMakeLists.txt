@@ -1,0 +1,1 @@
+perch_add_module(sim DEPS perch::core ${OpenCV_LIBS})

@@ -1,0 +1,24 @@
+# tools/ is the composition root: every subcommand lives in perch_tools so tests can call
+# it; main.cc only parses the command line.
+file(GLOB tool_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+list(REMOVE_ITEM tool_sources ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
+add_library(perch_tools STATIC ${tool_sources})
+target_include_directories(perch_tools PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(perch_tools PUBLIC
+  perch::core perch::factors perch::backend perch::frontend perch::mapping perch::landing
+  perch::sim CLI11::CLI11 nlohmann_json::nlohmann_json ${OpenCV_LIBS} Ceres::ceres)
+add_library(perch::tools ALIAS perch_tools)
+
+add_executable(perch main.cc)
+target_link_libraries(perch PRIVATE perch_tools)
+set_target_properties(perch PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+if(PERCH_BUILD_BENCHMARKS)
+  file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cc)
+  foreach(src ${bench_sources})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE perch_tools benchmark::benchmark)
+    set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+  endforeach()
+endif()

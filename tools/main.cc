@@ -1,0 +1,43 @@
+// perch: command-line entry point. Parses the subcommand and maps errors to exit codes.
+
+#include <glog/logging.h>
+
+#include <iostream>
+
+#include "core/error.h"
+#include "tools/command.h"
+
+int main(int argc, char** argv) {
+  google::InitGoogleLogging(argv[0]);
+  FLAGS_logtostderr = true;
+  using namespace perch::tools;
+
+  CLI::App app{"perch: factor-graph SLAM backend and landing-zone mapper for small UAVs"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "perch 0.1.0");
+  CommandRunner run;
+  AddInfoCommand(app, &run);
+  AddEvalCommand(app, &run);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kExitOk : kExitUsage;
+  }
+
+  try {
+    return run();
+  } catch (const perch::core::InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const perch::core::DegenerateInputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitDegenerate;
+  } catch (const perch::core::OutputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitOutputError;
+  } catch (const std::exception& e) {
+    std::cerr << "internal error: " << e.what() << "\n";
+    return kExitInternalError;
+  }
+}
