@@ -29,4 +29,13 @@ struct GroundTruthState {
   bool has_velocity_and_biases = true;
 };
 
+// One stereo pair from a camera table: left (cam0) and right (cam1) frames whose stamps
+// agree within the pairing tolerance. The pair is stamped with the left frame.
+struct StereoFrame {
+  int64_t t_ns = 0;
+  int64_t t_right_ns = 0;
+  std::filesystem::path left_path;
+  std::filesystem::path right_path;
+};
+
 }  // namespace perch::core

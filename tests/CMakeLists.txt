@@ -26,7 +26,12 @@ foreach(src ${test_sources})
   add_executable(${target} ${src})
     # Tests link only their own module (tests/core -> perch::core), so a module's tests build
   # without the modules above it.
-  target_link_libraries(${target} PRIVATE perch_test_support perch::${module} GTest::gtest_main)
+  # tests/repo checks the source tree itself and links no module.
+  if(module STREQUAL "repo")
+    target_link_libraries(${target} PRIVATE perch_test_support GTest::gtest_main)
+  else()
+    target_link_libraries(${target} PRIVATE perch_test_support perch::${module} GTest::gtest_main)
+  endif()
   set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
   gtest_discover_tests(${target} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
 endforeach()
