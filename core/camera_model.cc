@@ -1,9 +1,11 @@
 #include "core/camera_model.h"
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <limits>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "core/error.h"
 
@@ -73,18 +75,24 @@ CameraModel::CameraModel(const CameraCalibration& calibration)
         std::isfinite(calibration.cy))) {
     throw InputError(prefix + "focal lengths must be positive and finite");
   }
-  const size_t expected_coeffs = model_ == DistortionModel::kNone ? 0 : 4;
-  if (calibration.distortion.size() != expected_coeffs) {
-    throw InputError(prefix + "expected " + std::to_string(expected_coeffs) +
-                     " distortion coefficients, got " +
-                     std::to_string(calibration.distortion.size()));
+  const std::vector<double>& coeffs = calibration.distortion;
+  if (model_ == DistortionModel::kNone) {
+    // Four zeros are how EuRoC files spell "no distortion".
+    const bool zeros = std::all_of(coeffs.begin(), coeffs.end(), [](double c) { return c == 0.0; });
+    if (!(coeffs.empty() || (coeffs.size() == 4 && zeros))) {
+      throw InputError(prefix + "distortion model none takes no coefficients (or 4 zeros)");
+    }
+  } else if (coeffs.size() != 4) {
+    throw InputError(prefix + "expected 4 distortion coefficients, got " +
+                     std::to_string(coeffs.size()));
   }
-  intrinsics_ = {calibration.fx, calibration.fy, calibration.cx, calibration.cy, 0.0, 0.0, 0.0, 0.0};
-  for (size_t i = 0; i < expected_coeffs; ++i) {
-    if (!std::isfinite(calibration.distortion[i])) {
+  intrinsics_ = {
+      calibration.fx, calibration.fy, calibration.cx, calibration.cy, 0.0, 0.0, 0.0, 0.0};
+  for (size_t i = 0; i < coeffs.size(); ++i) {
+    if (!std::isfinite(coeffs[i])) {
       throw InputError(prefix + "distortion coefficient " + std::to_string(i) + " is not finite");
     }
-    intrinsics_[4 + i] = calibration.distortion[i];
+    intrinsics_[4 + i] = coeffs[i];
   }
   switch (model_) {
     case DistortionModel::kNone:
@@ -144,8 +152,7 @@ bool CameraModel::UndistortNormalized(const Eigen::Vector2d& xd, Eigen::Vector2d
   Eigen::Vector2d x = xd;
   Eigen::Vector2d f;
   Eigen::Matrix<double, 2, 2, Eigen::RowMajor> jacobian;
-  if (!DistortNormalized(model_, &intrinsics_[4], max_r2_, x.data(), f.data(),
-                         jacobian.data())) {
+  if (!DistortNormalized(model_, &intrinsics_[4], max_r2_, x.data(), f.data(), jacobian.data())) {
     return false;
   }
   for (int iteration = 0; iteration < kMaxUndistortIterations; ++iteration) {
@@ -163,8 +170,8 @@ bool CameraModel::UndistortNormalized(const Eigen::Vector2d& xd, Eigen::Vector2d
       const Eigen::Vector2d candidate = x - scale * step;
       Eigen::Vector2d f_candidate;
       Eigen::Matrix<double, 2, 2, Eigen::RowMajor> jacobian_candidate;
-      if (DistortNormalized(model_, &intrinsics_[4], max_r2_, candidate.data(),
-                            f_candidate.data(), jacobian_candidate.data()) &&
+      if (DistortNormalized(model_, &intrinsics_[4], max_r2_, candidate.data(), f_candidate.data(),
+                            jacobian_candidate.data()) &&
           (f_candidate - xd).norm() < error) {
         x = candidate;
         f = f_candidate;

@@ -30,8 +30,8 @@ constexpr double kMinProjectionDepthM = 1e-6;
 // |xn|^2 > max_r2, the region beyond which the distortion stops being invertible (see
 // CameraModel::max_r2()).
 template <typename T>
-bool DistortNormalized(DistortionModel model, const T* coeffs, double max_r2, const T* xn,
-                       T* xd, T* d_xd_d_xn = nullptr) {
+bool DistortNormalized(DistortionModel model, const T* coeffs, double max_r2, const T* xn, T* xd,
+                       T* d_xd_d_xn = nullptr) {
   using std::atan;
   using std::sqrt;
   const T& x = xn[0];

@@ -16,10 +16,13 @@ Eigen::Matrix3d TranslationRotationBlock(const Eigen::Vector3d& rho, const Eigen
   double c1;
   double c2;
   double c3;
-  if (theta_sq < lie_internal::kSmallAngleSq) {
-    c1 = 1.0 / 6.0 - theta_sq / 120.0 + theta_sq * theta_sq / 5040.0;
-    c2 = 1.0 / 24.0 - theta_sq / 720.0 + theta_sq * theta_sq / 40320.0;
-    c3 = 1.0 / 120.0 - theta_sq / 2520.0 + theta_sq * theta_sq / 120960.0;
+  if (theta_sq < lie_internal::kSe3SmallAngleSq) {
+    const double t2 = theta_sq;
+    const double t4 = t2 * t2;
+    const double t6 = t4 * t2;
+    c1 = 1.0 / 6.0 - t2 / 120.0 + t4 / 5040.0 - t6 / 362880.0;
+    c2 = 1.0 / 24.0 - t2 / 720.0 + t4 / 40320.0 - t6 / 3628800.0;
+    c3 = 1.0 / 120.0 - t2 / 2520.0 + t4 / 120960.0 - t6 / 9979200.0;
   } else {
     const double theta = std::sqrt(theta_sq);
     const double sin_theta = std::sin(theta);
@@ -35,8 +38,8 @@ Eigen::Matrix3d TranslationRotationBlock(const Eigen::Vector3d& rho, const Eigen
   const Eigen::Matrix3d P_Rho = P * Rho;
   const Eigen::Matrix3d Rho_P = Rho * P;
   const Eigen::Matrix3d P_Rho_P = P_Rho * P;
-  return 0.5 * Rho + c1 * (P_Rho + Rho_P + P_Rho_P) +
-         c2 * (P * P_Rho + Rho_P * P - 3.0 * P_Rho_P) + c3 * (P_Rho_P * P + P * P_Rho_P);
+  return 0.5 * Rho + c1 * (P_Rho + Rho_P + P_Rho_P) + c2 * (P * P_Rho + Rho_P * P - 3.0 * P_Rho_P) +
+         c3 * (P_Rho_P * P + P * P_Rho_P);
 }
 
 }  // namespace
@@ -98,8 +101,7 @@ SE3d InterpolateSE3(const SE3d& T0, const SE3d& T1, double alpha) {
               (1.0 - alpha) * T0.translation() + alpha * T1.translation());
 }
 
-SE3d InterpolatePose(int64_t t0_ns, const SE3d& T0, int64_t t1_ns, const SE3d& T1,
-                     int64_t t_ns) {
+SE3d InterpolatePose(int64_t t0_ns, const SE3d& T0, int64_t t1_ns, const SE3d& T1, int64_t t_ns) {
   if (t0_ns == t1_ns) {
     throw DegenerateInputError("InterpolatePose: both poses have the timestamp " +
                                std::to_string(t0_ns) + " ns, so no interpolation is defined");

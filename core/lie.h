@@ -38,6 +38,10 @@ namespace lie_internal {
 // cancellation; the series below keep terms through theta^4, whose truncation error there is
 // under 1e-16.
 constexpr double kSmallAngleSq = 1e-4;
+// The SE(3) Jacobian block Q(rho, phi) has coefficients like (theta - sin theta) / theta^3 that
+// multiply terms of size theta |rho|, so their cancellation error grows as 1e-16 / theta; its
+// series (through theta^6) is used up to theta < 0.1 to keep that error near 1e-15 |rho|.
+constexpr double kSe3SmallAngleSq = 1e-2;
 
 template <typename Derived>
 constexpr void StaticAssertVector3() {
@@ -143,8 +147,8 @@ Eigen::Matrix<typename Derived::Scalar, 3, 1> LogSO3(const Eigen::QuaternionBase
   T scale;
   if (v_sq < T(0.25 * lie_internal::kSmallAngleSq) * w * w) {
     const T x_sq = v_sq / (w * w);
-    scale = T(2.0) / w *
-            (T(1.0) - x_sq / T(3.0) + x_sq * x_sq / T(5.0) - x_sq * x_sq * x_sq / T(7.0));
+    scale =
+        T(2.0) / w * (T(1.0) - x_sq / T(3.0) + x_sq * x_sq / T(5.0) - x_sq * x_sq * x_sq / T(7.0));
   } else {
     const T v_norm = sqrt(v_sq);
     scale = T(2.0) * atan2(v_norm, w) / v_norm;
