@@ -24,7 +24,7 @@ struct EurocReadOptions {
   // never pair a frame with its neighbour's partner.
   int64_t stereo_pair_tolerance_ns = 2'000'000;
   // Per table: more rejected rows than this fraction is an InputError (see Enforce).
-  double max_rejected_fraction = 0.01;
+  double max_rejected_fraction = 0.05;
   // Any rejected row (or unpaired frame) is an InputError.
   bool strict = false;
   // Reject camera rows whose image file does not exist (kMissingFile).

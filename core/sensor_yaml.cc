@@ -16,10 +16,14 @@ namespace {
 
 std::string Describe(const YAML::Node& node) {
   switch (node.Type()) {
-    case YAML::NodeType::Scalar: return "'" + node.Scalar() + "'";
-    case YAML::NodeType::Sequence: return "a sequence";
-    case YAML::NodeType::Map: return "a map";
-    default: return "nothing";
+    case YAML::NodeType::Scalar:
+      return "'" + node.Scalar() + "'";
+    case YAML::NodeType::Sequence:
+      return "a sequence";
+    case YAML::NodeType::Map:
+      return "a map";
+    default:
+      return "nothing";
   }
 }
 
@@ -110,7 +114,8 @@ class SensorYaml {
   // T_BS: {rows: 4, cols: 4, data: [16 numbers, row-major]}, a rigid transform.
   SE3d Transform() const {
     const YAML::Node map = Require("T_BS");
-    if (!map.IsMap()) Fail(map, "T_BS", "expected a map with rows, cols and data, got " + Describe(map));
+    if (!map.IsMap())
+      Fail(map, "T_BS", "expected a map with rows, cols and data, got " + Describe(map));
     for (const char* dim : {"rows", "cols"}) {
       const std::string key = std::string("T_BS.") + dim;
       const YAML::Node node = Require(map, dim, key);
@@ -123,12 +128,13 @@ class SensorYaml {
       Fail(data, "T_BS.data", "last row must be [0, 0, 0, 1]");
     }
     const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
-    const double deviation = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+    const double deviation =
+        (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
     if (deviation > kRigidTransformTolerance || R.determinant() <= 0.0) {
       std::ostringstream message;
-      message << "not a rigid transform (|R^T R - I| = " << deviation << ", det R = "
-              << R.determinant() << "; expected at most " << kRigidTransformTolerance
-              << " and det R > 0)";
+      message << "not a rigid transform (|R^T R - I| = " << deviation
+              << ", det R = " << R.determinant() << "; expected at most "
+              << kRigidTransformTolerance << " and det R > 0)";
       Fail(data, "T_BS.data", message.str());
     }
     return SE3d::FromMatrix(T);
@@ -147,7 +153,8 @@ class SensorYaml {
 DistortionModel ParseDistortionModel(const SensorYaml& yaml) {
   const std::string name = yaml.String("distortion_model");
   if (name == "radial-tangential" || name == "radtan") return DistortionModel::kRadialTangential;
-  if (name == "equidistant" || name == "equi" || name == "fisheye") return DistortionModel::kEquidistant;
+  if (name == "equidistant" || name == "equi" || name == "fisheye")
+    return DistortionModel::kEquidistant;
   if (name == "none") return DistortionModel::kNone;
   yaml.Fail(yaml.Require("distortion_model"), "distortion_model",
             "unsupported distortion model '" + name +
@@ -156,9 +163,12 @@ DistortionModel ParseDistortionModel(const SensorYaml& yaml) {
 
 const char* DistortionModelName(DistortionModel model) {
   switch (model) {
-    case DistortionModel::kRadialTangential: return "radial-tangential";
-    case DistortionModel::kEquidistant: return "equidistant";
-    case DistortionModel::kNone: break;
+    case DistortionModel::kRadialTangential:
+      return "radial-tangential";
+    case DistortionModel::kEquidistant:
+      return "equidistant";
+    case DistortionModel::kNone:
+      break;
   }
   return "none";
 }
@@ -254,9 +264,9 @@ void WriteCameraYaml(const std::filesystem::path& path, const CameraCalibration&
   std::ostringstream out;
   WriteHeader(out, "camera", camera.name + " (written by perch)", camera.T_body_cam);
   // EuRoC readers expect four coefficients even without distortion.
-  const std::vector<double> coefficients =
-      camera.distortion_model == DistortionModel::kNone ? std::vector<double>(4, 0.0)
-                                                        : camera.distortion;
+  const std::vector<double> coefficients = camera.distortion_model == DistortionModel::kNone
+                                               ? std::vector<double>(4, 0.0)
+                                               : camera.distortion;
   out << "\n# Camera specific definitions.\nrate_hz: " << Number(camera.rate_hz)
       << "\nresolution: [" << camera.width << ", " << camera.height
       << "]\ncamera_model: pinhole\nintrinsics: "
