@@ -25,14 +25,14 @@ std::string TimeRange(const Trajectory& trajectory, int64_t offset_ns) {
 
 // Index of the ground-truth pose nearest to `t_ns` (the earlier one on a tie).
 size_t NearestIndex(const Trajectory& ground_truth, int64_t t_ns) {
-  const auto after = std::lower_bound(
-      ground_truth.begin(), ground_truth.end(), t_ns,
-      [](const StampedPose& pose, int64_t t) { return pose.t_ns < t; });
+  const auto after =
+      std::lower_bound(ground_truth.begin(), ground_truth.end(), t_ns,
+                       [](const StampedPose& pose, int64_t t) { return pose.t_ns < t; });
   if (after == ground_truth.begin()) return 0;
   if (after == ground_truth.end()) return ground_truth.size() - 1;
   const auto before = after - 1;
-  return static_cast<size_t>(
-      (after->t_ns - t_ns < t_ns - before->t_ns ? after : before) - ground_truth.begin());
+  return static_cast<size_t>((after->t_ns - t_ns < t_ns - before->t_ns ? after : before) -
+                             ground_truth.begin());
 }
 
 struct Candidate {
@@ -47,8 +47,7 @@ Eigen::Matrix3Xd Positions(const Trajectory& trajectory, size_t n) {
   return positions;
 }
 
-void RequireSpread(const Eigen::Matrix3Xd& centred, int rows, const char* what,
-                   const char* which) {
+void RequireSpread(const Eigen::Matrix3Xd& centred, int rows, const char* what, const char* which) {
   const double spread = std::sqrt(centred.topRows(rows).squaredNorm() / centred.cols());
   if (spread >= kMinSpread_m) return;
   throw DegenerateInputError(std::string("cannot align: the ") + which + " positions have no " +
@@ -64,8 +63,9 @@ void FitUmeyama(const Eigen::Matrix3Xd& est_c, const Eigen::Matrix3Xd& gt_c, boo
   const Eigen::Vector3d d = svd.singularValues();
   if (d(1) <= 1e-10 * d(0)) {
     throw DegenerateInputError(
-        "cannot align: the matched positions are collinear, so the rotation about their line "
-        "is undefined (" + std::to_string(est_c.cols()) + " poses)");
+        "cannot align: the matched positions are collinear or uncorrelated, so the rotation "
+        "is undefined (" +
+        std::to_string(est_c.cols()) + " poses)");
   }
   Eigen::Vector3d s = Eigen::Vector3d::Ones();
   if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0) s(2) = -1.0;
@@ -81,11 +81,14 @@ void FitPositionYaw(const Eigen::Matrix3Xd& est_c, const Eigen::Matrix3Xd& gt_c,
   const double cos_part = cov(0, 0) + cov(1, 1);
   if (std::hypot(sin_part, cos_part) <= 1e-12 * cov.norm()) {
     throw DegenerateInputError(
-        "cannot align: the horizontal motions of estimate and ground truth are uncorrelated, "
-        "so the yaw is undefined");
+        "cannot align: the horizontal motions of estimate and ground truth do not determine "
+        "a yaw (their 2D cross-covariance has no rotational part)");
   }
-  result->R_gt_est = Eigen::AngleAxisd(std::atan2(sin_part, cos_part), Eigen::Vector3d::UnitZ())
-                         .toRotationMatrix();
+  const double yaw = std::atan2(sin_part, cos_part);
+  // Written out so that roll and pitch are exactly zero.
+  result->R_gt_est << std::cos(yaw), -std::sin(yaw), 0.0,  //
+      std::sin(yaw), std::cos(yaw), 0.0,                   //
+      0.0, 0.0, 1.0;
 }
 
 }  // namespace
@@ -147,10 +150,14 @@ MatchedTrajectories AssociateByIndex(const Trajectory& ground_truth, const Traje
 
 const char* AlignmentModeName(AlignmentMode mode) {
   switch (mode) {
-    case AlignmentMode::kNone: return "none";
-    case AlignmentMode::kSE3: return "se3";
-    case AlignmentMode::kSim3: return "sim3";
-    case AlignmentMode::kPositionYaw: return "posyaw";
+    case AlignmentMode::kNone:
+      return "none";
+    case AlignmentMode::kSE3:
+      return "se3";
+    case AlignmentMode::kSim3:
+      return "sim3";
+    case AlignmentMode::kPositionYaw:
+      return "posyaw";
   }
   return "unknown";
 }
@@ -193,8 +200,9 @@ Trajectory ApplyAlignment(const AlignmentResult& alignment, const Trajectory& es
   Trajectory aligned;
   aligned.reserve(estimate.size());
   for (const StampedPose& pose : estimate) {
-    const Eigen::Vector3d p = alignment.scale * (alignment.R_gt_est * pose.T_world_body.translation()) +
-                              alignment.t_gt_est;
+    const Eigen::Vector3d p =
+        alignment.scale * (alignment.R_gt_est * pose.T_world_body.translation()) +
+        alignment.t_gt_est;
     aligned.push_back({pose.t_ns, SE3d(q_gt_est * pose.T_world_body.quaternion(), p)});
   }
   return aligned;

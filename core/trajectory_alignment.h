@@ -24,10 +24,10 @@ struct MatchedTrajectories {
 };
 
 // Pairs each estimate pose (its time plus `offset_ns`) with the nearest ground-truth pose
-// within `max_dt_ns`. Pairs are monotonic and one-to-one: when several estimate poses
-// have the same nearest ground-truth pose, only the closest in time keeps it (evo pairs
-// from the shorter trajectory the same way). Throws DegenerateInputError when nothing
-// matches, with both time ranges in the message.
+// within `max_dt_ns`, as evo's associate_trajectories does, but strictly one-to-one: when
+// several estimate poses have the same nearest ground-truth pose, only the closest in
+// time keeps it, so no ground-truth pose is counted twice. Pairs stay in time order.
+// Throws DegenerateInputError when nothing matches, with both time ranges in the message.
 MatchedTrajectories AssociateByTime(const Trajectory& ground_truth, const Trajectory& estimate,
                                     int64_t max_dt_ns, int64_t offset_ns = 0);
 

@@ -1,7 +1,7 @@
 #include "core/trajectory_io.h"
 
-#include <charconv>
 #include <cctype>
+#include <charconv>
 #include <cstdio>
 #include <string>
 
@@ -22,8 +22,8 @@ bool HasCsvExtension(const std::filesystem::path& path) {
 // Accepts a quaternion that can be normalized; SE3d normalizes it.
 bool CheckQuaternion(const CsvReader& reader, const Eigen::Quaterniond& q, RowRejects* rejects) {
   if (q.norm() >= 1e-6) return true;
-  rejects->Reject(RejectKind::kBadNumber, reader.Location(), "zero quaternion",
-                  "a unit quaternion", "norm " + std::to_string(q.norm()));
+  rejects->Reject(RejectKind::kBadNumber, reader.Location(), "zero quaternion", "a unit quaternion",
+                  "norm " + std::to_string(q.norm()));
   return false;
 }
 
@@ -86,10 +86,14 @@ void AppendDouble(double value, std::string* line) {
 
 const char* TrajectoryFormatName(TrajectoryFormat format) {
   switch (format) {
-    case TrajectoryFormat::kAuto: return "auto";
-    case TrajectoryFormat::kTum: return "tum";
-    case TrajectoryFormat::kEuroc: return "euroc";
-    case TrajectoryFormat::kKitti: return "kitti";
+    case TrajectoryFormat::kAuto:
+      return "auto";
+    case TrajectoryFormat::kTum:
+      return "tum";
+    case TrajectoryFormat::kEuroc:
+      return "euroc";
+    case TrajectoryFormat::kKitti:
+      return "kitti";
   }
   return "unknown";
 }
@@ -115,14 +119,21 @@ TrajectoryFormat DetectTrajectoryFormat(const std::filesystem::path& path) {
 LoadedTrajectory ReadTrajectory(const std::filesystem::path& path,
                                 const TrajectoryReadOptions& options) {
   LoadedTrajectory out;
-  out.format = options.format == TrajectoryFormat::kAuto ? DetectTrajectoryFormat(path)
-                                                         : options.format;
+  out.format =
+      options.format == TrajectoryFormat::kAuto ? DetectTrajectoryFormat(path) : options.format;
   out.rejects = RowRejects(path.string());
   switch (out.format) {
-    case TrajectoryFormat::kTum: ReadTum(path, &out); break;
-    case TrajectoryFormat::kEuroc: ReadEuroc(path, &out); break;
-    case TrajectoryFormat::kKitti: ReadKitti(path, &out); break;
-    case TrajectoryFormat::kAuto: break;
+    case TrajectoryFormat::kTum:
+      ReadTum(path, &out);
+      break;
+    case TrajectoryFormat::kEuroc:
+      ReadEuroc(path, &out);
+      break;
+    case TrajectoryFormat::kKitti:
+      ReadKitti(path, &out);
+      break;
+    case TrajectoryFormat::kAuto:
+      break;
   }
   out.rejects.Enforce(options.max_rejected_fraction, options.strict);
   if (out.poses.empty()) {

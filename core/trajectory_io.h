@@ -29,8 +29,8 @@ struct TrajectoryReadOptions {
 struct LoadedTrajectory {
   Trajectory poses;
   TrajectoryFormat format = TrajectoryFormat::kTum;  // the format read, never kAuto
-  bool has_timestamps = true;  // false for KITTI: t_ns is the row number
-  bool has_rotation = true;    // false for position-only ground truth (EuRoC leica0)
+  bool has_timestamps = true;                        // false for KITTI: t_ns is the row number
+  bool has_rotation = true;  // false for position-only ground truth (EuRoC leica0)
   RowRejects rejects;
 };
 

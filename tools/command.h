@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <ostream>
 
 namespace perch::tools {
 
@@ -19,6 +20,9 @@ enum ExitCode : int {
 };
 
 using CommandRunner = std::function<int()>;
+
+// Runs a chosen subcommand, printing an error and mapping exceptions to exit codes.
+int RunCommand(const CommandRunner& run, std::ostream& err);
 
 void AddInfoCommand(CLI::App& app, CommandRunner* run);
 void AddEvalCommand(CLI::App& app, CommandRunner* run);

@@ -18,6 +18,7 @@
 #include "core/euroc_dataset.h"
 #include "core/time.h"
 #include "tools/command.h"
+#include "tools/text_table.h"
 
 namespace perch::tools {
 namespace {
@@ -63,37 +64,6 @@ std::string Seconds(int64_t t_ns) {
                 static_cast<long long>(magnitude % core::kNsPerSecond));
   return buffer;
 }
-
-// Columns padded to their widest cell. `align` has one letter per column, 'l' or 'r'
-// (numbers right-aligned so their digits line up).
-class Table {
- public:
-  Table(std::vector<std::string> header, std::string align) : align_(std::move(align)) {
-    rows_.push_back(std::move(header));
-  }
-  void Row(std::vector<std::string> cells) { rows_.push_back(std::move(cells)); }
-
-  void Print(std::ostream& out) const {
-    std::vector<size_t> widths;
-    for (const auto& row : rows_) {
-      widths.resize(std::max(widths.size(), row.size()), 0);
-      for (size_t c = 0; c < row.size(); ++c) widths[c] = std::max(widths[c], row[c].size());
-    }
-    for (const auto& row : rows_) {
-      std::string line;
-      for (size_t c = 0; c < row.size(); ++c) {
-        const std::string pad(widths[c] - row[c].size(), ' ');
-        line += "  " + (c < align_.size() && align_[c] == 'r' ? pad + row[c] : row[c] + pad);
-      }
-      while (!line.empty() && line.back() == ' ') line.pop_back();
-      out << line << "\n";
-    }
-  }
-
- private:
-  std::string align_;
-  std::vector<std::vector<std::string>> rows_;
-};
 
 struct NamedStream {
   const char* name;
@@ -163,9 +133,9 @@ const char* DistortionName(core::DistortionModel model) {
 
 void PrintStreams(std::ostream& out, const EurocSummary& summary) {
   out << "streams\n";
-  Table table({"stream", "count", "first [s]", "last [s]", "duration [s]", "mean rate [Hz]",
-               "largest gap [ms]", "gaps > 1.5x"},
-              "lrrrrrrr");
+  TextTable table({"stream", "count", "first [s]", "last [s]", "duration [s]", "mean rate [Hz]",
+                   "largest gap [ms]", "gaps > 1.5x"},
+                  "lrrrrrrr");
   for (const NamedStream& stream : Streams(summary)) {
     const StreamStats& s = *stream.stats;
     if (s.count() == 0) {
@@ -187,7 +157,7 @@ void PrintStreams(std::ostream& out, const EurocSummary& summary) {
 
 void PrintRejects(std::ostream& out, const EurocSummary& summary) {
   out << "\nrejected rows\n";
-  Table table({"table", "accepted", "rejected", "fraction", "by kind"}, "lrrrl");
+  TextTable table({"table", "accepted", "rejected", "fraction", "by kind"}, "lrrrl");
   for (const NamedStream& stream : Streams(summary)) {
     const RowRejects& r = *stream.rejects;
     table.Row({stream.name, std::to_string(r.accepted()), std::to_string(r.rejected()),
@@ -208,8 +178,8 @@ void PrintRejects(std::ostream& out, const EurocSummary& summary) {
 
 void PrintCalibration(std::ostream& out, const core::StereoRigCalibration& rig) {
   out << "\ncalibration\n";
-  Table cameras({"camera", "resolution [px]", "rate [Hz]", "fx", "fy", "cx", "cy", "distortion"},
-                "lrrrrrrl");
+  TextTable cameras(
+      {"camera", "resolution [px]", "rate [Hz]", "fx", "fy", "cx", "cy", "distortion"}, "lrrrrrrl");
   for (const core::CameraCalibration* camera : {&rig.left, &rig.right}) {
     std::string distortion = DistortionName(camera->distortion_model);
     for (double c : camera->distortion) distortion += " " + Number(c);
@@ -221,7 +191,7 @@ void PrintCalibration(std::ostream& out, const core::StereoRigCalibration& rig) 
   cameras.Print(out);
 
   out << "\n";
-  Table extrinsics({"T_body_sensor", "x [m]", "y [m]", "z [m]", "rotation [deg]"}, "lrrrr");
+  TextTable extrinsics({"T_body_sensor", "x [m]", "y [m]", "z [m]", "rotation [deg]"}, "lrrrr");
   const std::vector<std::pair<std::string, const core::SE3d*>> sensors = {
       {rig.left.name, &rig.left.T_body_cam},
       {rig.right.name, &rig.right.T_body_cam},
@@ -234,7 +204,7 @@ void PrintCalibration(std::ostream& out, const core::StereoRigCalibration& rig) 
   extrinsics.Print(out);
   out << "  stereo baseline: " << Fixed(StereoBaselineM(rig), 6) << " m\n\n";
 
-  Table imu({"imu0 (rate " + Number(rig.imu.rate_hz) + " Hz)", "value", "unit"}, "lrl");
+  TextTable imu({"imu0 (rate " + Number(rig.imu.rate_hz) + " Hz)", "value", "unit"}, "lrl");
   imu.Row({"gyroscope noise density", Scientific(rig.imu.gyro_noise_density), "rad/s/sqrt(Hz)"});
   imu.Row({"gyroscope random walk", Scientific(rig.imu.gyro_random_walk), "rad/s^2/sqrt(Hz)"});
   imu.Row(

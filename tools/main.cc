@@ -4,7 +4,6 @@
 
 #include <iostream>
 
-#include "core/error.h"
 #include "tools/command.h"
 
 int main(int argc, char** argv) {
@@ -25,19 +24,5 @@ int main(int argc, char** argv) {
     return code == 0 ? kExitOk : kExitUsage;
   }
 
-  try {
-    return run();
-  } catch (const perch::core::InputError& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return kExitBadInput;
-  } catch (const perch::core::DegenerateInputError& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return kExitDegenerate;
-  } catch (const perch::core::OutputError& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return kExitOutputError;
-  } catch (const std::exception& e) {
-    std::cerr << "internal error: " << e.what() << "\n";
-    return kExitInternalError;
-  }
+  return RunCommand(run, std::cerr);
 }
