@@ -20,10 +20,14 @@ std::string Position(const std::string& source, const YAML::Mark& mark) {
 
 const char* NodeKind(const YAML::Node& node) {
   switch (node.Type()) {
-    case YAML::NodeType::Map: return "a mapping";
-    case YAML::NodeType::Sequence: return "a list";
-    case YAML::NodeType::Null: return "nothing";
-    default: return "a scalar";
+    case YAML::NodeType::Map:
+      return "a mapping";
+    case YAML::NodeType::Sequence:
+      return "a list";
+    case YAML::NodeType::Null:
+      return "nothing";
+    default:
+      return "a scalar";
   }
 }
 
@@ -32,7 +36,7 @@ template <class T>
 bool ParseScalar(const std::string& text, T* value) {
   if constexpr (std::is_same_v<T, bool>) {
     static const std::map<std::string, bool> kBools = {
-        {"true", true}, {"True", true}, {"TRUE", true}, {"yes", true}, {"on", true},
+        {"true", true},   {"True", true},   {"TRUE", true},   {"yes", true}, {"on", true},
         {"false", false}, {"False", false}, {"FALSE", false}, {"no", false}, {"off", false}};
     const auto it = kBools.find(text);
     if (it == kBools.end()) return false;
@@ -53,10 +57,14 @@ bool ParseScalar(const std::string& text, T* value) {
 
 template <class T>
 const char* TypeName() {
-  if constexpr (std::is_same_v<T, bool>) return "true or false";
-  else if constexpr (std::is_same_v<T, std::string>) return "a string";
-  else if constexpr (std::is_floating_point_v<T>) return "a finite number";
-  else return "an integer";
+  if constexpr (std::is_same_v<T, bool>)
+    return "true or false";
+  else if constexpr (std::is_same_v<T, std::string>)
+    return "a string";
+  else if constexpr (std::is_floating_point_v<T>)
+    return "a finite number";
+  else
+    return "an integer";
 }
 
 }  // namespace
@@ -97,10 +105,12 @@ struct ConfigReader::State {
     const YAML::Node node = Find(key);
     if (!node.IsDefined()) return;
     if (!node.IsScalar()) {
-      Fail(node.Mark(), Path(key), std::string("expected ") + TypeName<T>() + ", got " + NodeKind(node));
+      Fail(node.Mark(), Path(key),
+           std::string("expected ") + TypeName<T>() + ", got " + NodeKind(node));
     }
     if (!ParseScalar(node.Scalar(), value)) {
-      Fail(node.Mark(), Path(key), std::string("expected ") + TypeName<T>() + ", got '" + node.Scalar() + "'");
+      Fail(node.Mark(), Path(key),
+           std::string("expected ") + TypeName<T>() + ", got '" + node.Scalar() + "'");
     }
   }
 
@@ -142,7 +152,8 @@ struct ConfigReader::State {
         hint = " (did you mean '" + best + "'?)";
       } else {
         std::string all;
-        for (const std::string& candidate : frame.visited) all += (all.empty() ? "" : ", ") + candidate;
+        for (const std::string& candidate : frame.visited)
+          all += (all.empty() ? "" : ", ") + candidate;
         hint = " (valid keys: " + all + ")";
       }
       Fail(it->first.Mark(), frame.prefix + key, "unknown key" + hint);
@@ -172,9 +183,15 @@ void ConfigReader::operator()(const char* key, bool& value) { state_->ReadScalar
 void ConfigReader::operator()(const char* key, int& value) { state_->ReadScalar(key, &value); }
 void ConfigReader::operator()(const char* key, int64_t& value) { state_->ReadScalar(key, &value); }
 void ConfigReader::operator()(const char* key, double& value) { state_->ReadScalar(key, &value); }
-void ConfigReader::operator()(const char* key, std::string& value) { state_->ReadScalar(key, &value); }
-void ConfigReader::operator()(const char* key, std::vector<double>& value) { state_->ReadList(key, &value); }
-void ConfigReader::operator()(const char* key, std::vector<int>& value) { state_->ReadList(key, &value); }
+void ConfigReader::operator()(const char* key, std::string& value) {
+  state_->ReadScalar(key, &value);
+}
+void ConfigReader::operator()(const char* key, std::vector<double>& value) {
+  state_->ReadList(key, &value);
+}
+void ConfigReader::operator()(const char* key, std::vector<int>& value) {
+  state_->ReadList(key, &value);
+}
 void ConfigReader::operator()(const char* key, std::vector<std::string>& value) {
   state_->ReadList(key, &value);
 }
@@ -183,7 +200,8 @@ bool ConfigReader::EnterSection(const char* key) {
   const YAML::Node node = state_->Find(key);
   if (!node.IsDefined() || node.IsNull()) return false;
   if (!node.IsMap()) {
-    state_->Fail(node.Mark(), state_->Path(key), std::string("expected a mapping, got ") + NodeKind(node));
+    state_->Fail(node.Mark(), state_->Path(key),
+                 std::string("expected a mapping, got ") + NodeKind(node));
   }
   state_->frames.push_back({node, state_->Path(key) + ".", {}});
   return true;

@@ -91,7 +91,8 @@ class ConfigReader {
 
   // An enum field stored as one of the given names.
   template <class Enum>
-  void Choice(const char* key, Enum& value, const std::vector<std::pair<const char*, Enum>>& names) {
+  void Choice(const char* key, Enum& value,
+              const std::vector<std::pair<const char*, Enum>>& names) {
     std::string name;
     if (!ReadChoiceName(key, ChoiceNames(names), &name)) return;
     for (const auto& [candidate, enum_value] : names) {
@@ -111,7 +112,8 @@ class ConfigReader {
  private:
   struct State;
   template <class Enum>
-  static std::vector<std::string> ChoiceNames(const std::vector<std::pair<const char*, Enum>>& names) {
+  static std::vector<std::string> ChoiceNames(
+      const std::vector<std::pair<const char*, Enum>>& names) {
     std::vector<std::string> out;
     for (const auto& entry : names) out.emplace_back(entry.first);
     return out;

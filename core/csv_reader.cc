@@ -15,6 +15,13 @@ std::string_view Trim(std::string_view s) {
   return s;
 }
 
+// 0.05 -> "5", 0.125 -> "12.5".
+std::string FormatPercent(double fraction) {
+  std::ostringstream out;
+  out << fraction * 100.0;
+  return out.str();
+}
+
 bool IsBlankOrComment(std::string_view s) {
   s = Trim(s);
   return s.empty() || s.front() == '#';
@@ -36,7 +43,8 @@ bool CsvReader::Next() {
     Split();
     return true;
   }
-  if (stream_.bad()) throw InputError(path_.string() + ": read error after line " + std::to_string(line_));
+  if (stream_.bad())
+    throw InputError(path_.string() + ": read error after line " + std::to_string(line_));
   return false;
 }
 
@@ -99,7 +107,8 @@ ParseStatus ParseSecondsToNs(std::string_view field, int64_t* t_ns) {
   if (negative) field.remove_prefix(1);
   const size_t dot = field.find('.');
   const std::string_view whole = field.substr(0, dot);
-  std::string_view fraction = dot == std::string_view::npos ? std::string_view() : field.substr(dot + 1);
+  std::string_view fraction =
+      dot == std::string_view::npos ? std::string_view() : field.substr(dot + 1);
   if (whole.empty() && fraction.empty()) return ParseStatus::kNotANumber;
   int64_t seconds = 0;
   if (!whole.empty()) {
@@ -111,8 +120,10 @@ ParseStatus ParseSecondsToNs(std::string_view field, int64_t* t_ns) {
   for (size_t i = 0; i < fraction.size(); ++i) {
     const char c = fraction[i];
     if (c < '0' || c > '9') return ParseStatus::kNotANumber;
-    if (i < 9) nanos = nanos * 10 + (c - '0');
-    else if (i == 9 && c >= '5') nanos += 1;  // round half up at 1 ns
+    if (i < 9)
+      nanos = nanos * 10 + (c - '0');
+    else if (i == 9 && c >= '5')
+      nanos += 1;  // round half up at 1 ns
   }
   for (size_t i = fraction.size(); i < 9; ++i) nanos *= 10;
   if (seconds > (INT64_MAX - nanos) / 1'000'000'000) return ParseStatus::kOutOfRange;
@@ -123,15 +134,24 @@ ParseStatus ParseSecondsToNs(std::string_view field, int64_t* t_ns) {
 
 const char* RejectKindName(RejectKind kind) {
   switch (kind) {
-    case RejectKind::kColumnCount: return "column count";
-    case RejectKind::kBadNumber: return "bad number";
-    case RejectKind::kNonFinite: return "non-finite number";
-    case RejectKind::kNonIncreasingTime: return "non-increasing timestamp";
-    case RejectKind::kDuplicateTime: return "duplicate timestamp";
-    case RejectKind::kMissingFile: return "missing file";
-    case RejectKind::kPathOutsideDataset: return "path outside dataset";
-    case RejectKind::kUnpaired: return "unpaired";
-    case RejectKind::kCount: break;
+    case RejectKind::kColumnCount:
+      return "column count";
+    case RejectKind::kBadNumber:
+      return "bad number";
+    case RejectKind::kNonFinite:
+      return "non-finite number";
+    case RejectKind::kNonIncreasingTime:
+      return "non-increasing timestamp";
+    case RejectKind::kDuplicateTime:
+      return "duplicate timestamp";
+    case RejectKind::kMissingFile:
+      return "missing file";
+    case RejectKind::kPathOutsideDataset:
+      return "path outside dataset";
+    case RejectKind::kUnpaired:
+      return "unpaired";
+    case RejectKind::kCount:
+      break;
   }
   return "unknown";
 }
@@ -173,8 +193,7 @@ void RowRejects::Enforce(double max_rejected_fraction, bool strict) const {
   std::ostringstream out;
   out << Summary() << "; "
       << (strict ? "strict mode allows no rejected rows"
-                 : "more than " + std::to_string(max_rejected_fraction * 100.0) +
-                       " % of rows rejected");
+                 : "more than " + FormatPercent(max_rejected_fraction) + " % of rows rejected");
   for (const std::string& message : messages_) out << "\n  " << message;
   if (rejected_ > messages_.size()) out << "\n  ... " << rejected_ - messages_.size() << " more";
   throw InputError(out.str());
@@ -206,12 +225,13 @@ bool ReadNumericRow(const CsvReader& reader, size_t expected_columns, size_t fir
   return true;
 }
 
-bool CheckIncreasingTime(const CsvReader& reader, int64_t t_ns, bool* has_last,
-                         int64_t* last_t_ns, RowRejects* rejects) {
+bool CheckIncreasingTime(const CsvReader& reader, int64_t t_ns, bool* has_last, int64_t* last_t_ns,
+                         RowRejects* rejects) {
   if (*has_last && t_ns <= *last_t_ns) {
     const bool duplicate = t_ns == *last_t_ns;
     rejects->Reject(duplicate ? RejectKind::kDuplicateTime : RejectKind::kNonIncreasingTime,
-                    reader.Location(), duplicate ? "duplicate timestamp" : "non-increasing timestamp",
+                    reader.Location(),
+                    duplicate ? "duplicate timestamp" : "non-increasing timestamp",
                     "> " + std::to_string(*last_t_ns), std::to_string(t_ns));
     return false;
   }

@@ -105,7 +105,7 @@ bool ReadNumericRow(const CsvReader& reader, size_t expected_columns, size_t fir
 
 // Checks that `t_ns` follows `last_t_ns` strictly; rejects the row otherwise. `last_t_ns`
 // is updated on success. Pass has_last=false for the first row.
-bool CheckIncreasingTime(const CsvReader& reader, int64_t t_ns, bool* has_last,
-                         int64_t* last_t_ns, RowRejects* rejects);
+bool CheckIncreasingTime(const CsvReader& reader, int64_t t_ns, bool* has_last, int64_t* last_t_ns,
+                         RowRejects* rejects);
 
 }  // namespace perch::core

@@ -47,10 +47,16 @@ bool GroundTruthCsvReader::Next(GroundTruthState* state) {
     if (!layout_known_) {
       // The first data row fixes the layout; later rows must match it.
       const size_t n = reader_.fields().size();
-      if (n == 17) layout_ = GroundTruthLayout::kStateEstimate;
-      else if (n == 8) layout_ = GroundTruthLayout::kPose;
-      else if (n == 4) layout_ = GroundTruthLayout::kPosition;
-      else throw InputError(reader_.Location() + ": unknown ground-truth layout (expected 17, 8 or 4 columns, got " + std::to_string(n) + ")");
+      if (n == 17)
+        layout_ = GroundTruthLayout::kStateEstimate;
+      else if (n == 8)
+        layout_ = GroundTruthLayout::kPose;
+      else if (n == 4)
+        layout_ = GroundTruthLayout::kPosition;
+      else
+        throw InputError(reader_.Location() +
+                         ": unknown ground-truth layout (expected 17, 8 or 4 columns, got " +
+                         std::to_string(n) + ")");
       layout_known_ = true;
     }
     const size_t columns = layout_ == GroundTruthLayout::kStateEstimate ? 17

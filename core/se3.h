@@ -11,7 +11,8 @@ class SE3d {
  public:
   SE3d() : q_(Eigen::Quaterniond::Identity()), t_(Eigen::Vector3d::Zero()) {}
   SE3d(const Eigen::Quaterniond& q, const Eigen::Vector3d& t) : q_(q.normalized()), t_(t) {}
-  SE3d(const Eigen::Matrix3d& R, const Eigen::Vector3d& t) : q_(Eigen::Quaterniond(R).normalized()), t_(t) {}
+  SE3d(const Eigen::Matrix3d& R, const Eigen::Vector3d& t)
+      : q_(Eigen::Quaterniond(R).normalized()), t_(t) {}
 
   // From a 4x4 (or top 3x4) matrix; the rotation block is projected onto SO(3).
   static SE3d FromMatrix(const Eigen::Matrix4d& T) {

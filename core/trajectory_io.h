@@ -22,7 +22,7 @@ const char* TrajectoryFormatName(TrajectoryFormat format);
 
 struct TrajectoryReadOptions {
   TrajectoryFormat format = TrajectoryFormat::kAuto;
-  double max_rejected_fraction = 0.01;
+  double max_rejected_fraction = 0.05;
   bool strict = false;  // any rejected row is an error
 };
 

@@ -1,6 +1,6 @@
 include(GoogleTest)
 
-add_library(perch_test_support STATIC support/test_data.cc)
+add_library(perch_test_support STATIC support/test_data.cc support/synthetic_motion.cc)
 target_include_directories(perch_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(perch_test_support PUBLIC perch::core GTest::gtest)
 # Tests find ../shared/data beside the checkout; PERCH_SHARED_DATA overrides it at run time.
@@ -35,3 +35,9 @@ foreach(src ${test_sources})
   set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
   gtest_discover_tests(${target} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
 endforeach()
+
+find_program(CLANG_FORMAT clang-format)
+if(CLANG_FORMAT)
+  add_test(NAME clang_format COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)
+  set_tests_properties(clang_format PROPERTIES LABELS unit)
+endif()

@@ -53,7 +53,7 @@ struct EvalOptions {
   std::string json_path;
   std::string plot_path;
   bool strict = false;
-  double max_rejected_fraction = 0.01;
+  double max_rejected_fraction = 0.05;
 };
 
 struct EstimateResult {

@@ -66,8 +66,8 @@ std::string LoadError(const std::string& yaml) {
 }
 
 TEST(ConfigTest, ReadsValuesAndKeepsDefaults) {
-  const WindowConfig config = Load(
-      "window_size: 7\nmarginalize: false\nlengths_m: [0.5, 3]\nsolver:\n  type: sparse\n");
+  const WindowConfig config =
+      Load("window_size: 7\nmarginalize: false\nlengths_m: [0.5, 3]\nsolver:\n  type: sparse\n");
   EXPECT_EQ(config.window_size, 7);
   EXPECT_FALSE(config.marginalize);
   EXPECT_EQ(config.lengths_m, (std::vector<double>{0.5, 3.0}));
@@ -111,7 +111,8 @@ TEST(ConfigTest, WrongTypesNameKeyAndPosition) {
 }
 
 TEST(ConfigTest, ValidationErrorsPointAtTheValue) {
-  EXPECT_EQ(LoadError("window_size: 1\n"), "test.yaml:1:14: window_size: must be at least 2 (got 1)");
+  EXPECT_EQ(LoadError("window_size: 1\n"),
+            "test.yaml:1:14: window_size: must be at least 2 (got 1)");
   EXPECT_EQ(LoadError("solver:\n  max_iterations: 0\n"),
             "test.yaml:2:19: solver.max_iterations: must be positive (got 0)");
 }

@@ -91,13 +91,14 @@ TEST(RowRejectsTest, MessagesCountsSummaryAndEnforce) {
   RowRejects rejects("imu0");
   for (int i = 0; i < 8; ++i) rejects.Accept();
   rejects.Reject(RejectKind::kColumnCount, "f.csv:3", "wrong column count", "7 columns", "6");
-  rejects.Reject(RejectKind::kNonFinite, "f.csv:9", "non-finite value in column 2", "a finite number",
-                 "'nan'");
+  rejects.Reject(RejectKind::kNonFinite, "f.csv:9", "non-finite value in column 2",
+                 "a finite number", "'nan'");
   EXPECT_EQ(rejects.messages()[0], "f.csv:3: wrong column count (expected 7 columns, got 6)");
   EXPECT_EQ(rejects.count(RejectKind::kColumnCount), 1u);
   EXPECT_EQ(rejects.rejected(), 2u);
   EXPECT_DOUBLE_EQ(rejects.RejectedFraction(), 0.2);
-  EXPECT_EQ(rejects.Summary(), "imu0: 8 accepted, 2 rejected (1 column count, 1 non-finite number)");
+  EXPECT_EQ(rejects.Summary(),
+            "imu0: 8 accepted, 2 rejected (1 column count, 1 non-finite number)");
   EXPECT_NO_THROW(rejects.Enforce(0.25, false));
   EXPECT_THROW(rejects.Enforce(0.1, false), InputError);
   try {
@@ -122,10 +123,13 @@ TEST(ReadNumericRowTest, RejectsEachBadKind) {
     EXPECT_FALSE(ReadNumericRow(reader, 3, 0, &values, &rejects));
   }
   ASSERT_EQ(rejects.messages().size(), 3u);
-  EXPECT_EQ(rejects.messages()[0], path.string() + ":2: wrong column count (expected 3 columns, got 2)");
-  EXPECT_EQ(rejects.messages()[1], path.string() + ":3: bad number in column 2 (expected a number, got 'x')");
-  EXPECT_EQ(rejects.messages()[2],
-            path.string() + ":4: non-finite value in column 2 (expected a finite number, got 'inf')");
+  EXPECT_EQ(rejects.messages()[0],
+            path.string() + ":2: wrong column count (expected 3 columns, got 2)");
+  EXPECT_EQ(rejects.messages()[1],
+            path.string() + ":3: bad number in column 2 (expected a number, got 'x')");
+  EXPECT_EQ(
+      rejects.messages()[2],
+      path.string() + ":4: non-finite value in column 2 (expected a finite number, got 'inf')");
 }
 
 TEST(CheckIncreasingTimeTest, DuplicateAndDecreasing) {
@@ -142,8 +146,10 @@ TEST(CheckIncreasingTimeTest, DuplicateAndDecreasing) {
   }
   EXPECT_EQ(rejects.count(RejectKind::kDuplicateTime), 1u);
   EXPECT_EQ(rejects.count(RejectKind::kNonIncreasingTime), 1u);
-  EXPECT_EQ(rejects.messages()[0], path.string() + ":2: duplicate timestamp (expected > 10, got 10)");
-  EXPECT_EQ(rejects.messages()[1], path.string() + ":3: non-increasing timestamp (expected > 10, got 5)");
+  EXPECT_EQ(rejects.messages()[0],
+            path.string() + ":2: duplicate timestamp (expected > 10, got 10)");
+  EXPECT_EQ(rejects.messages()[1],
+            path.string() + ":3: non-increasing timestamp (expected > 10, got 5)");
   EXPECT_EQ(last, 11);
 }
 

@@ -239,7 +239,8 @@ EurocSummary SummaryWithBadRows(const SyntheticDataset& data, int bad,
 
 TEST(EurocDatasetTest, RejectedFractionThreshold) {
   const SyntheticDataset data;
-  const EurocReadOptions options;                                          // at most 1 % rejected
+  EurocReadOptions options;
+  options.max_rejected_fraction = 0.01;
   EXPECT_NO_THROW(SummaryWithBadRows(data, 1, options).Enforce(options));  // 1 of 100
   const EurocSummary summary = SummaryWithBadRows(data, 2, options);       // 2 of 101
   try {
@@ -249,7 +250,7 @@ TEST(EurocDatasetTest, RejectedFractionThreshold) {
     const std::string csv = data.Csv("cam0").string();
     EXPECT_EQ(std::string(e.what()),
               csv +
-                  ": 99 accepted, 2 rejected (2 missing file); more than 1.000000 % of rows "
+                  ": 99 accepted, 2 rejected (2 missing file); more than 1 % of rows "
                   "rejected\n  " +
                   csv + ":101: missing image file (expected an existing file, got '" +
                   (data.mav0() / "cam0" / "data" / "absent.png").string() + "')\n  " + csv +

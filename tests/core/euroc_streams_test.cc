@@ -14,10 +14,10 @@ TEST(ImuCsvReaderTest, StreamsValidRowsAndRejectsBadOnes) {
   const auto dir = test::MakeTempDir();
   std::ofstream(dir / "imu.csv") << "#timestamp [ns],wx,wy,wz,ax,ay,az\n"
                                     "100,0.1,0.2,0.3,1,2,3\n"
-                                    "100,0.1,0.2,0.3,1,2,3\n"        // duplicate
-                                    "200,0.1,0.2,0.3,1,2\n"          // 6 columns
-                                    "2e2,0.1,0.2,0.3,1,2,3\n"        // not an integer
-                                    "300,0.1,nan,0.3,1,2,3\n"        // non-finite
+                                    "100,0.1,0.2,0.3,1,2,3\n"  // duplicate
+                                    "200,0.1,0.2,0.3,1,2\n"    // 6 columns
+                                    "2e2,0.1,0.2,0.3,1,2,3\n"  // not an integer
+                                    "300,0.1,nan,0.3,1,2,3\n"  // non-finite
                                     "400,-0.1,0.2,0.3,1,2,9.81\n";
   ImuCsvReader reader(dir / "imu.csv");
   ImuSample sample;

@@ -22,10 +22,15 @@ struct ModuleRule {
 
 // Third-party include prefixes the check knows; anything else in <> is the standard or
 // system library.
-const std::vector<std::string> kThirdParty = {
-    "Eigen/", "unsupported/Eigen", "ceres/", "opencv2/", "pcl/", "opengv/", "yaml-cpp/",
-    "glog/", "gflags/", "CLI/", "nlohmann/", "gtest/", "gmock/", "benchmark/", "suitesparse/",
-    "vtk", "flann/", "boost/"};
+const std::vector<std::string> kThirdParty = {"Eigen/",       "unsupported/Eigen",
+                                              "ceres/",       "opencv2/",
+                                              "pcl/",         "opengv/",
+                                              "yaml-cpp/",    "glog/",
+                                              "gflags/",      "CLI/",
+                                              "nlohmann/",    "gtest/",
+                                              "gmock/",       "benchmark/",
+                                              "suitesparse/", "vtk",
+                                              "flann/",       "boost/"};
 
 std::map<std::string, ModuleRule> DesignRules() {
   const std::set<std::string> base = {"Eigen/", "glog/"};
@@ -36,7 +41,10 @@ std::map<std::string, ModuleRule> DesignRules() {
   // core may use OpenCV core/imgproc/imgcodecs/calib3d (imgproc for remap in stereo
   // rectification) and yaml-cpp (config and sensor.yaml loading only; see below).
   return {
-      {"core", {{"core"}, with({"opencv2/core", "opencv2/imgproc", "opencv2/imgcodecs", "opencv2/calib3d", "yaml-cpp/"})}},
+      {"core",
+       {{"core"},
+        with({"opencv2/core", "opencv2/imgproc", "opencv2/imgcodecs", "opencv2/calib3d",
+              "yaml-cpp/"})}},
       {"factors", {{"core", "factors"}, with({"ceres/"})}},
       {"backend", {{"core", "factors", "backend"}, with({"ceres/"})}},
       {"mapping", {{"core", "mapping"}, with({"opencv2/", "pcl/"})}},
@@ -79,7 +87,8 @@ std::vector<std::string> FindViolations(const std::filesystem::path& root) {
         for (const std::string& prefix : kThirdParty) {
           if (!StartsWith(target, prefix)) continue;
           bool allowed = false;
-          for (const std::string& ok : rule.third_party) allowed = allowed || StartsWith(target, ok);
+          for (const std::string& ok : rule.third_party)
+            allowed = allowed || StartsWith(target, ok);
           if (prefix == "yaml-cpp/" && kYamlFiles.count(rel) == 0) allowed = false;
           if (!allowed) violations.push_back(where + module + " may not include <" + target + ">");
         }
@@ -104,7 +113,8 @@ TEST(IncludeRulesTest, DetectsForbiddenIncludes) {
                                                  "#include <ceres/ceres.h>\n"
                                                  "#include \"core/se3.h\"\n"
                                                  "#include <opencv2/core.hpp>\n";
-  std::ofstream(root / "core" / "x.cc") << "#include <yaml-cpp/yaml.h>\n#include <pcl/point_types.h>\n";
+  std::ofstream(root / "core" / "x.cc")
+      << "#include <yaml-cpp/yaml.h>\n#include <pcl/point_types.h>\n";
   const auto violations = FindViolations(root);
   ASSERT_EQ(violations.size(), 4u);
   EXPECT_EQ(violations[0], "core/x.cc:1: core may not include <yaml-cpp/yaml.h>");

@@ -21,9 +21,9 @@ std::filesystem::path MakeTempDir();
 }  // namespace perch::test
 
 // Skips the current test with a message when shared data is missing.
-#define PERCH_REQUIRE_SHARED_DATA(var, relative)                                         \
-  const std::filesystem::path var = ::perch::test::FindSharedData(relative);             \
-  if (var.empty()) {                                                                      \
+#define PERCH_REQUIRE_SHARED_DATA(var, relative)                                             \
+  const std::filesystem::path var = ::perch::test::FindSharedData(relative);                 \
+  if (var.empty()) {                                                                         \
     GTEST_SKIP() << "shared data not found: " << (::perch::test::SharedDataDir() / relative) \
-                 << " (set PERCH_SHARED_DATA to the shared/data folder)";               \
+                 << " (set PERCH_SHARED_DATA to the shared/data folder)";                    \
   }

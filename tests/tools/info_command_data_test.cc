@@ -84,7 +84,7 @@ TEST(InfoCommandDataTest, TighterLimitRejectsTheMissingImages) {
   } catch (const core::InputError& e) {
     const std::string csv = (dir / "mav0" / "cam1" / "data.csv").string();
     EXPECT_TRUE(Contains(e.what(), csv + ": 95 accepted, 4 rejected (4 missing file); more "
-                                         "than 1.000000 % of rows rejected"))
+                                         "than 1 % of rows rejected"))
         << e.what();
   }
   EXPECT_TRUE(Contains(out, "\nchecks: FAILED")) << out;

@@ -1,0 +1,137 @@
+#pragma once
+// IMU factor between keyframes i and j (Forster et al., T-RO 2017, eq. 45 and the bias
+// random walk), built from a preintegrated segment (factors/imu_preintegration.h).
+//
+// Parameter blocks, in this order (project-wide layout):
+//   pose_i [7]  p_world_body (x y z), q_world_body (x y z w), manifold
+//               ProductManifold<EuclideanManifold<3>, EigenQuaternionManifold> (left
+//               perturbation q <- Exp(dtheta) q, world frame)
+//   v_i [3]     v_world of the body
+//   bg_i [3]    gyro bias, IMU frame [rad/s]
+//   ba_i [3]    accel bias, IMU frame [m/s^2]
+//   pose_j [7], v_j [3], bg_j [3], ba_j [3]   the same at keyframe j
+//
+// Residual (15), whitened: S * [r_rot, r_v, r_p, r_bg, r_ba] with S^T S the inverse of
+// ImuPreintegration::FactorCovariance(). With the IMU states (R_k, p_k, v_k) of the
+// keyframes (body states through T_body_imu, see ImuStateFromBody), g = g_world, dt = t_j - t_i
+// and the deltas bias-corrected to first order at (bg_i, ba_i):
+//   r_rot = Log(dR(bg_i)^T R_i^T R_j)                               [rad, IMU frame at j]
+//   r_v   = R_i^T (v_j - v_i - g dt) - dv(bg_i, ba_i)               [m/s, IMU frame at i]
+//   r_p   = R_i^T (p_j - p_i - v_i dt - g dt^2 / 2) - dp(bg_i, ba_i)  [m, IMU frame at i]
+//   r_bg  = bg_j - bg_i,   r_ba = ba_j - ba_i
+// r_rot is the right-perturbation error of the preintegration covariance (true
+// dR = dR_hat Exp(dtheta)), so the 9x9 block whitens it consistently.
+//
+// The first-order bias correction holds near the preintegration's linearization point;
+// the caller re-integrates (ImuPreintegration::NeedsReintegration / Reintegrate) and
+// rebuilds the factor when the estimate moves farther. Evaluation returns false when
+// dt <= 0 or the residual is not finite (e.g. non-finite parameters).
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "core/lie.h"
+#include "core/se3.h"
+#include "factors/imu_preintegration.h"
+#include "factors/noise_model.h"
+
+namespace perch::factors {
+
+class ImuFactor {
+ public:
+  static constexpr int kResidualSize = 15;
+
+  ImuFactor(const PreintegratedImu& preintegrated, const Matrix15d& sqrt_information,
+            const core::SE3d& T_body_imu, const Eigen::Vector3d& g_world)
+      : preintegrated_(preintegrated),
+        sqrt_information_(sqrt_information),
+        T_body_imu_(T_body_imu),
+        g_world_(g_world) {}
+
+  // The factor of a preintegration, whitened by FactorCovariance(). Throws
+  // DegenerateInputError when that covariance is not positive definite.
+  static ImuFactor FromPreintegration(const ImuPreintegration& preintegration);
+
+  // Autodiff cost function owning a copy of `factor`.
+  static ceres::CostFunction* CreateCostFunction(const ImuFactor& factor);
+  static ceres::CostFunction* Create(const ImuPreintegration& preintegration) {
+    return CreateCostFunction(FromPreintegration(preintegration));
+  }
+
+  // The residual before whitening; false when it cannot be evaluated.
+  template <typename T>
+  bool RawResidual(const T* pose_i, const T* v_i, const T* bg_i, const T* ba_i, const T* pose_j,
+                   const T* v_j, const T* bg_j, const T* ba_j, Eigen::Matrix<T, 15, 1>* raw) const;
+
+  template <typename T>
+  bool operator()(const T* pose_i, const T* v_i, const T* bg_i, const T* ba_i, const T* pose_j,
+                  const T* v_j, const T* bg_j, const T* ba_j, T* residuals) const {
+    Eigen::Matrix<T, 15, 1> raw;
+    if (!RawResidual(pose_i, v_i, bg_i, ba_i, pose_j, v_j, bg_j, ba_j, &raw)) return false;
+    Eigen::Map<Eigen::Matrix<T, 15, 1>> whitened(residuals);
+    whitened = Whiten(sqrt_information_, raw);
+    return true;
+  }
+
+  const PreintegratedImu& preintegrated() const { return preintegrated_; }
+  const Matrix15d& sqrt_information() const { return sqrt_information_; }
+
+ private:
+  PreintegratedImu preintegrated_;
+  Matrix15d sqrt_information_;
+  core::SE3d T_body_imu_;
+  Eigen::Vector3d g_world_;
+};
+
+template <typename T>
+bool ImuFactor::RawResidual(const T* pose_i, const T* v_i, const T* bg_i, const T* ba_i,
+                            const T* pose_j, const T* v_j, const T* bg_j, const T* ba_j,
+                            Eigen::Matrix<T, 15, 1>* raw) const {
+  using Vector3T = Eigen::Matrix<T, 3, 1>;
+  using QuaternionT = Eigen::Quaternion<T>;
+  const double dt = preintegrated_.dt_s;
+  if (!(dt > 0.0)) return false;
+
+  const Eigen::Map<const Vector3T> b_g_i(bg_i);
+  const Eigen::Map<const Vector3T> b_a_i(ba_i);
+  const Eigen::Map<const Vector3T> b_g_j(bg_j);
+  QuaternionT q_i;
+  QuaternionT q_j;
+  Vector3T p_i;
+  Vector3T p_j;
+  Vector3T vel_i;
+  Vector3T vel_j;
+  ImuStateFromBody(T_body_imu_, QuaternionT(Eigen::Map<const QuaternionT>(pose_i + 3)),
+                   Vector3T(Eigen::Map<const Vector3T>(pose_i)),
+                   Vector3T(Eigen::Map<const Vector3T>(v_i)), preintegrated_.gyro_start,
+                   Vector3T(b_g_i), &q_i, &p_i, &vel_i);
+  ImuStateFromBody(T_body_imu_, QuaternionT(Eigen::Map<const QuaternionT>(pose_j + 3)),
+                   Vector3T(Eigen::Map<const Vector3T>(pose_j)),
+                   Vector3T(Eigen::Map<const Vector3T>(v_j)), preintegrated_.gyro_end,
+                   Vector3T(b_g_j), &q_j, &p_j, &vel_j);
+
+  const QuaternionT q_i_inv = q_i.conjugate();
+  const Eigen::Vector3d g_dt = g_world_ * dt;
+  const Eigen::Vector3d g_dt2_half = g_world_ * (0.5 * dt * dt);
+  const QuaternionT dR = preintegrated_.CorrectedDeltaRotation(Vector3T(b_g_i));
+  raw->template segment<3>(0) = core::LogSO3(QuaternionT(dR.conjugate() * q_i_inv * q_j));
+  raw->template segment<3>(3) =
+      q_i_inv * Vector3T(vel_j - vel_i - g_dt.cast<T>()) -
+      preintegrated_.CorrectedDeltaVelocity(Vector3T(b_g_i), Vector3T(b_a_i));
+  raw->template segment<3>(6) =
+      q_i_inv * Vector3T(p_j - p_i - vel_i * dt - g_dt2_half.cast<T>()) -
+      preintegrated_.CorrectedDeltaPosition(Vector3T(b_g_i), Vector3T(b_a_i));
+  raw->template segment<3>(9) = b_g_j - b_g_i;
+  raw->template segment<3>(12) = Eigen::Map<const Vector3T>(ba_j) - b_a_i;
+
+  using std::isfinite;
+  for (int k = 0; k < 15; ++k) {
+    if (!isfinite((*raw)(k))) return false;
+  }
+  return true;
+}
+
+}  // namespace perch::factors

@@ -1,0 +1,214 @@
+#include "factors/reprojection_factor.h"
+
+#include <ceres/gradient_checker.h>
+#include <gtest/gtest.h>
+
+#include <array>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include "core/calibration.h"
+#include "core/camera_model.h"
+#include "core/lie.h"
+#include "factors/pose_manifold.h"
+
+namespace perch::factors {
+namespace {
+
+// The checker differentiates with Ridders' method, whose default first step (1e-2 of each
+// value) moves quaternion components far enough to cost digits (or leave a camera's
+// domain); 1e-4 keeps the probe local.
+ceres::NumericDiffOptions CheckerOptions() {
+  ceres::NumericDiffOptions options;
+  options.ridders_relative_initial_step_size = 1e-4;
+  return options;
+}
+
+Eigen::Vector3d RandomVector(double scale, std::mt19937* rng) {
+  std::uniform_real_distribution<double> uniform(-scale, scale);
+  return Eigen::Vector3d(uniform(*rng), uniform(*rng), uniform(*rng));
+}
+
+core::SE3d RandomPose(std::mt19937* rng) {
+  return core::SE3d(core::ExpSO3(RandomVector(1.7, rng)), RandomVector(5.0, rng));
+}
+
+core::CameraModel EurocLikeCamera(double fx, const std::vector<double>& distortion) {
+  core::CameraCalibration calibration;
+  calibration.width = 752;
+  calibration.height = 480;
+  calibration.fx = fx;
+  calibration.fy = fx - 1.3;
+  calibration.cx = 367.2;
+  calibration.cy = 248.4;
+  calibration.distortion_model = core::DistortionModel::kRadialTangential;
+  calibration.distortion = distortion;
+  return core::CameraModel(calibration);
+}
+
+// A stereo rig like EuRoC's: cameras looking along body x, 11 cm baseline.
+struct Rig {
+  core::CameraModel left = EurocLikeCamera(458.7, {-0.283, 0.074, 1.9e-4, 1.8e-5});
+  core::CameraModel right = EurocLikeCamera(457.6, {-0.284, 0.073, -1.0e-4, -5.3e-5});
+  core::SE3d T_body_left{core::ExpSO3(Eigen::Vector3d(1.2, -1.2, 1.2)),
+                         Eigen::Vector3d(-0.02, -0.06, 0.01)};
+  core::SE3d T_body_right =
+      T_body_left * core::SE3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.11, 0.0, 0.0));
+
+  std::array<ReprojectionCamera, 1> Mono() const { return {ReprojectionCamera(left, T_body_left)}; }
+  std::array<ReprojectionCamera, 2> Stereo() const {
+    return {ReprojectionCamera(left, T_body_left), ReprojectionCamera(right, T_body_right)};
+  }
+};
+
+Eigen::Vector2d Project(const core::CameraModel& camera, const core::SE3d& T_world_cam,
+                        const Eigen::Vector3d& p_world) {
+  Eigen::Vector2d uv;
+  EXPECT_TRUE(camera.Project(T_world_cam.inverse() * p_world, &uv));
+  return uv;
+}
+
+// A world point at depth 1-10 m inside the left camera's view.
+Eigen::Vector3d PointInView(const Rig& rig, const core::SE3d& T_world_body, std::mt19937* rng) {
+  std::uniform_real_distribution<double> depth(1.0, 10.0);
+  const double z = depth(*rng);
+  const Eigen::Vector3d p_left(0.3 * z * RandomVector(1.0, rng).x(),
+                               0.2 * z * RandomVector(1.0, rng).y(), z);
+  return T_world_body * rig.T_body_left * p_left;
+}
+
+struct Evaluation {
+  bool ok = false;
+  Eigen::VectorXd residual;
+};
+
+Evaluation Evaluate(const ceres::CostFunction& cost, const core::SE3d& T_world_body,
+                    const Eigen::Vector3d& p_world) {
+  const std::array<double, kPoseSize> pose = PoseToArray(T_world_body);
+  const double* parameters[] = {pose.data(), p_world.data()};
+  Evaluation evaluation;
+  evaluation.residual.resize(cost.num_residuals());
+  evaluation.ok = cost.Evaluate(parameters, evaluation.residual.data(), nullptr);
+  return evaluation;
+}
+
+TEST(ReprojectionFactorTest, ZeroAtTheTruthMonoAndStereo) {
+  std::mt19937 rng(1);
+  const Rig rig;
+  for (int trial = 0; trial < 5; ++trial) {
+    const core::SE3d T_world_body = RandomPose(&rng);
+    const Eigen::Vector3d p_world = PointInView(rig, T_world_body, &rng);
+    const Eigen::Vector2d uv_left = Project(rig.left, T_world_body * rig.T_body_left, p_world);
+    const Eigen::Vector2d uv_right = Project(rig.right, T_world_body * rig.T_body_right, p_world);
+
+    const std::unique_ptr<ceres::CostFunction> mono(MonoReprojectionFactor::Create(
+        rig.Mono(), uv_left, MonoReprojectionFactor::SqrtInformation::Identity()));
+    const Evaluation mono_result = Evaluate(*mono, T_world_body, p_world);
+    ASSERT_TRUE(mono_result.ok);
+    EXPECT_LT(mono_result.residual.norm(), 1e-9);
+
+    const Eigen::Vector4d uv_stereo(uv_left.x(), uv_left.y(), uv_right.x(), uv_right.y());
+    const std::unique_ptr<ceres::CostFunction> stereo(StereoReprojectionFactor::Create(
+        rig.Stereo(), uv_stereo, StereoReprojectionFactor::SqrtInformation::Identity()));
+    const Evaluation stereo_result = Evaluate(*stereo, T_world_body, p_world);
+    ASSERT_TRUE(stereo_result.ok);
+    EXPECT_LT(stereo_result.residual.norm(), 1e-9);
+  }
+}
+
+TEST(ReprojectionFactorTest, WhitensThePixelError) {
+  std::mt19937 rng(2);
+  const Rig rig;
+  const core::SE3d T_world_body = RandomPose(&rng);
+  const Eigen::Vector3d p_world = PointInView(rig, T_world_body, &rng);
+  const Eigen::Vector2d uv_left = Project(rig.left, T_world_body * rig.T_body_left, p_world);
+  const Eigen::Vector2d uv_right = Project(rig.right, T_world_body * rig.T_body_right, p_world);
+  const Eigen::Vector4d offset_px(1.5, -2.0, 0.5, 3.0);
+  const Eigen::Vector4d observed =
+      Eigen::Vector4d(uv_left.x(), uv_left.y(), uv_right.x(), uv_right.y()) + offset_px;
+
+  // Isotropic sigma per camera, and a full upper-triangular S.
+  const Eigen::Vector4d sigmas_px(0.5, 0.5, 2.0, 2.0);
+  StereoReprojectionFactor::SqrtInformation S = sigmas_px.cwiseInverse().asDiagonal();
+  std::unique_ptr<ceres::CostFunction> cost(
+      StereoReprojectionFactor::Create(rig.Stereo(), observed, S));
+  Evaluation result = Evaluate(*cost, T_world_body, p_world);
+  ASSERT_TRUE(result.ok);
+  EXPECT_TRUE(result.residual.isApprox(-offset_px.cwiseQuotient(sigmas_px), 1e-9));
+
+  S(0, 1) = 0.3;
+  S(1, 3) = -0.7;
+  S(2, 3) = 0.2;
+  cost.reset(StereoReprojectionFactor::Create(rig.Stereo(), observed, S));
+  result = Evaluate(*cost, T_world_body, p_world);
+  ASSERT_TRUE(result.ok);
+  EXPECT_TRUE(result.residual.isApprox(-S * offset_px, 1e-9));
+}
+
+TEST(ReprojectionFactorTest, JacobiansMatchNumericOnTheManifold) {
+  std::mt19937 rng(3);
+  const Rig rig;
+  const PoseManifold pose_manifold;
+  const std::vector<const ceres::Manifold*> manifolds = {&pose_manifold, nullptr};
+  std::uniform_real_distribution<double> pixel_noise(-3.0, 3.0);
+  for (int trial = 0; trial < 12; ++trial) {
+    const core::SE3d T_world_body = RandomPose(&rng);
+    const Eigen::Vector3d p_world = PointInView(rig, T_world_body, &rng);
+    Eigen::Vector4d observed;
+    observed << Project(rig.left, T_world_body * rig.T_body_left, p_world),
+        Project(rig.right, T_world_body * rig.T_body_right, p_world);
+    for (int i = 0; i < 4; ++i) observed(i) += pixel_noise(rng);
+    const std::array<double, kPoseSize> pose = PoseToArray(T_world_body);
+    const double* parameters[] = {pose.data(), p_world.data()};
+
+    const std::unique_ptr<ceres::CostFunction> stereo(StereoReprojectionFactor::Create(
+        rig.Stereo(), observed, StereoReprojectionFactor::SqrtInformation::Identity() / 1.5));
+    const ceres::GradientChecker stereo_checker(stereo.get(), &manifolds, CheckerOptions());
+    ceres::GradientChecker::ProbeResults results;
+    EXPECT_TRUE(stereo_checker.Probe(parameters, 1e-6, &results)) << results.error_log;
+
+    const std::unique_ptr<ceres::CostFunction> mono(MonoReprojectionFactor::Create(
+        rig.Mono(), observed.head<2>(), MonoReprojectionFactor::SqrtInformation::Identity()));
+    const ceres::GradientChecker mono_checker(mono.get(), &manifolds, CheckerOptions());
+    EXPECT_TRUE(mono_checker.Probe(parameters, 1e-6, &results)) << results.error_log;
+  }
+}
+
+TEST(ReprojectionFactorTest, ReturnsFalseBehindTheCamera) {
+  std::mt19937 rng(4);
+  const Rig rig;
+  const core::SE3d T_world_body = RandomPose(&rng);
+  const core::SE3d T_world_left = T_world_body * rig.T_body_left;
+  const std::unique_ptr<ceres::CostFunction> mono(
+      MonoReprojectionFactor::Create(rig.Mono(), Eigen::Vector2d(300.0, 200.0),
+                                     MonoReprojectionFactor::SqrtInformation::Identity()));
+  EXPECT_FALSE(Evaluate(*mono, T_world_body, T_world_left * Eigen::Vector3d(0.1, 0.2, -3.0)).ok);
+  EXPECT_FALSE(Evaluate(*mono, T_world_body, T_world_left * Eigen::Vector3d(0.1, 0.2, 0.0)).ok);
+  EXPECT_TRUE(Evaluate(*mono, T_world_body, T_world_left * Eigen::Vector3d(0.1, 0.2, 3.0)).ok);
+}
+
+// A stereo factor fails when the point is behind either camera: here the right camera of a
+// (contrived) rig looks backwards, so a point in front of the left one is behind it.
+TEST(ReprojectionFactorTest, StereoReturnsFalseWhenBehindEitherCamera) {
+  std::mt19937 rng(5);
+  Rig rig;
+  const core::SE3d T_world_body = RandomPose(&rng);
+  const Eigen::Vector3d p_world = PointInView(rig, T_world_body, &rng);
+  const core::SE3d T_left_right(core::ExpSO3(Eigen::Vector3d(0.0, M_PI, 0.0)),
+                                Eigen::Vector3d(0.11, 0.0, 0.0));
+  const std::array<ReprojectionCamera, 2> cameras = {
+      ReprojectionCamera(rig.left, rig.T_body_left),
+      ReprojectionCamera(rig.right, rig.T_body_left * T_left_right)};
+  const std::unique_ptr<ceres::CostFunction> stereo(
+      StereoReprojectionFactor::Create(cameras, Eigen::Vector4d(300.0, 200.0, 300.0, 200.0),
+                                       StereoReprojectionFactor::SqrtInformation::Identity()));
+  EXPECT_FALSE(Evaluate(*stereo, T_world_body, p_world).ok);
+  const std::unique_ptr<ceres::CostFunction> stereo_swapped(StereoReprojectionFactor::Create(
+      {cameras[1], cameras[0]}, Eigen::Vector4d(300.0, 200.0, 300.0, 200.0),
+      StereoReprojectionFactor::SqrtInformation::Identity()));
+  EXPECT_FALSE(Evaluate(*stereo_swapped, T_world_body, p_world).ok);
+}
+
+}  // namespace
+}  // namespace perch::factors
