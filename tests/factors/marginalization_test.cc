@@ -19,18 +19,14 @@
 #include "core/lie.h"
 #include "factors/pose_manifold.h"
 #include "factors/relative_pose_factor.h"
+#include "tests/support/factor_checks.h"
 
 namespace perch::factors {
 namespace {
 
-// The checker differentiates with Ridders' method, whose default first step (1e-2 of each
-// value) moves quaternion components far enough to cost digits (or leave a camera's
-// domain); 1e-4 keeps the probe local.
-ceres::NumericDiffOptions CheckerOptions() {
-  ceres::NumericDiffOptions options;
-  options.ridders_relative_initial_step_size = 1e-4;
-  return options;
-}
+using test::CheckerOptions;
+using test::RandomPose;
+using test::RandomVector;
 
 using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
@@ -39,14 +35,6 @@ Eigen::MatrixXd RandomMatrix(int rows, int cols, std::mt19937* rng) {
   Eigen::MatrixXd matrix(rows, cols);
   for (Eigen::Index i = 0; i < matrix.size(); ++i) matrix(i) = uniform(*rng);
   return matrix;
-}
-
-Eigen::Vector3d RandomVector(double scale, std::mt19937* rng) {
-  return scale * RandomMatrix(3, 1, rng);
-}
-
-core::SE3d RandomPose(std::mt19937* rng) {
-  return core::SE3d(core::ExpSO3(RandomVector(1.7, rng)), RandomVector(5.0, rng));
 }
 
 // (p0 + dp, Exp(dtheta) q0): the pose tangent step from x0.

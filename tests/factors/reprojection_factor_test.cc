@@ -12,27 +12,14 @@
 #include "core/camera_model.h"
 #include "core/lie.h"
 #include "factors/pose_manifold.h"
+#include "tests/support/factor_checks.h"
 
 namespace perch::factors {
 namespace {
 
-// The checker differentiates with Ridders' method, whose default first step (1e-2 of each
-// value) moves quaternion components far enough to cost digits (or leave a camera's
-// domain); 1e-4 keeps the probe local.
-ceres::NumericDiffOptions CheckerOptions() {
-  ceres::NumericDiffOptions options;
-  options.ridders_relative_initial_step_size = 1e-4;
-  return options;
-}
-
-Eigen::Vector3d RandomVector(double scale, std::mt19937* rng) {
-  std::uniform_real_distribution<double> uniform(-scale, scale);
-  return Eigen::Vector3d(uniform(*rng), uniform(*rng), uniform(*rng));
-}
-
-core::SE3d RandomPose(std::mt19937* rng) {
-  return core::SE3d(core::ExpSO3(RandomVector(1.7, rng)), RandomVector(5.0, rng));
-}
+using test::CheckerOptions;
+using test::RandomPose;
+using test::RandomVector;
 
 core::CameraModel EurocLikeCamera(double fx, const std::vector<double>& distortion) {
   core::CameraCalibration calibration;
