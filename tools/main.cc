@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   CommandRunner run;
   AddInfoCommand(app, &run);
   AddEvalCommand(app, &run);
+  AddSimulateCommand(app, &run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

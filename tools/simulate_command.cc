@@ -1,0 +1,183 @@
+// `perch simulate --out DIR [--config FILE] ...`: writes a synthetic flight (stereo images,
+// IMU, ground truth, landing truth) as an EuRoC dataset that `perch info` and `perch run`
+// read. The config and the command-line overrides are checked before anything is written;
+// a non-empty DIR is refused unless --force.
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <system_error>
+
+#include "core/config.h"
+#include "core/error.h"
+#include "sim/flight_config.h"
+#include "sim/simulation.h"
+#include "sim/trajectory.h"
+#include "tools/command.h"
+
+namespace perch::tools {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct SimulateOptions {
+  std::string config_path;
+  std::string out_dir;
+  std::optional<int64_t> seed;
+  std::optional<double> duration_s;
+  bool no_images = false;
+  bool depth = false;
+  bool force = false;
+  bool quiet = false;
+};
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// A bar redrawn in place on a terminal; elsewhere (logs, CI) a line every 10 %.
+class ProgressReporter {
+ public:
+  explicit ProgressReporter(bool enabled)
+      : enabled_(enabled), terminal_(isatty(STDERR_FILENO) == 1), start_(Clock::now()) {}
+
+  void operator()(size_t done, size_t total) {
+    if (!enabled_ || total == 0) return;
+    const double elapsed = SecondsSince(start_);
+    const double rate = elapsed > 0.0 ? static_cast<double>(done) / elapsed : 0.0;
+    const double eta = rate > 0.0 ? static_cast<double>(total - done) / rate : 0.0;
+    if (terminal_) {
+      if (done < total && elapsed - last_draw_s_ < 0.1) return;
+      last_draw_s_ = elapsed;
+      constexpr int kWidth = 30;
+      const int filled = static_cast<int>(kWidth * done / total);
+      std::fprintf(stderr, "\rrendering [%s%s] %zu/%zu frames, %.1f frames/s, %.0f s left ",
+                   std::string(filled, '#').c_str(), std::string(kWidth - filled, '.').c_str(),
+                   done, total, rate, eta);
+      if (done == total) std::fprintf(stderr, "\n");
+      return;
+    }
+    const size_t tenth = done * 10 / total;
+    if (tenth == last_tenth_) return;
+    last_tenth_ = tenth;
+    std::fprintf(stderr, "rendered %zu/%zu frames (%zu%%), %.1f frames/s\n", done, total,
+                 tenth * 10, rate);
+  }
+
+ private:
+  bool enabled_;
+  bool terminal_;
+  Clock::time_point start_;
+  double last_draw_s_ = -1.0;
+  size_t last_tenth_ = 0;
+};
+
+sim::SimulationConfig LoadConfig(const SimulateOptions& options) {
+  sim::SimulationConfig config;
+  if (!options.config_path.empty()) {
+    config = core::LoadConfigFile<sim::SimulationConfig>(options.config_path);
+  }
+  if (options.seed) config.seed = *options.seed;
+  if (options.duration_s) config.flight.duration_s = *options.duration_s;
+  if (options.no_images) config.output.images = false;
+  if (options.depth) config.output.depth = true;
+  try {
+    config.Validate();
+  } catch (const core::ConfigValueError& e) {
+    throw core::ConfigError("command line: " + e.key() + ": " + e.what());
+  }
+  return config;
+}
+
+// Refuses a non-empty folder unless `force`; with it, removes what an earlier simulation
+// wrote there (and nothing else).
+void PrepareOutput(const std::filesystem::path& dir, bool force) {
+  std::error_code error;
+  if (!std::filesystem::exists(dir, error)) return;
+  if (!std::filesystem::is_directory(dir, error)) {
+    throw core::OutputError(dir.string() + " exists and is not a folder");
+  }
+  if (std::filesystem::is_empty(dir, error)) return;
+  if (!force) {
+    throw core::OutputError(dir.string() + " is not empty; use --force to overwrite it");
+  }
+  for (const char* name : {"mav0", "landing_truth", "scenario.yaml"}) {
+    std::filesystem::remove_all(dir / name, error);
+    if (error)
+      throw core::OutputError("cannot remove " + (dir / name).string() + ": " + error.message());
+  }
+}
+
+int RunSimulate(const SimulateOptions& options) {
+  const Clock::time_point start = Clock::now();
+  const sim::SimulationConfig config = LoadConfig(options);
+  sim::PlanFlight(config.flight);  // plan errors before touching the output folder
+  const std::filesystem::path out_dir(options.out_dir);
+  PrepareOutput(out_dir, options.force);
+
+  if (!options.quiet) {
+    std::fprintf(stderr, "simulating a %.1f s flight: building the scene, IMU and ground truth\n",
+                 config.flight.duration_s);
+  }
+  ProgressReporter progress(!options.quiet);
+  const sim::SimulationSummary summary = sim::RunSimulation(
+      config, out_dir, [&](size_t done, size_t total) { progress(done, total); });
+  std::printf(
+      "wrote %s: %.1f s flight, %zu frames (%zu cam0 and %zu cam1 images, %zu pairs and %zu right "
+      "images dropped), %zu IMU samples (%zu in gaps), %zu ground-truth rows, %zu of %zu "
+      "landing cells safe, in %.1f s\n",
+      out_dir.string().c_str(), summary.duration_s, summary.frames, summary.left_images,
+      summary.right_images, summary.dropped_frames, summary.dropped_right, summary.imu_samples,
+      summary.imu_gap_samples, summary.ground_truth_rows, summary.safe_landing_cells,
+      summary.landing_cells, SecondsSince(start));
+  return kExitOk;
+}
+
+}  // namespace
+
+void AddSimulateCommand(CLI::App& app, CommandRunner* run) {
+  auto options = std::make_shared<SimulateOptions>();
+  CLI::App* simulate = app.add_subcommand(
+      "simulate",
+      "Write a synthetic flight over procedural terrain (stereo images, IMU, ground truth, "
+      "landing truth, scenario.yaml) as an EuRoC dataset; the same config and seed give "
+      "byte-identical files");
+  simulate
+      ->add_option("--config", options->config_path,
+                   "scenario YAML (configs/sim/short.yaml, survey.yaml, long.yaml); "
+                   "default: the built-in 90 s survey")
+      ->check(CLI::ExistingFile);
+  simulate
+      ->add_option("--out", options->out_dir,
+                   "output folder (gets mav0/, landing_truth/, "
+                   "scenario.yaml)")
+      ->required();
+  simulate
+      ->add_option("--seed", options->seed,
+                   "seed of all randomness (scene, noise, faults); overrides the config's")
+      ->check(CLI::NonNegativeNumber);
+  simulate
+      ->add_option("--duration", options->duration_s,
+                   "flight length [s]; the survey pattern fills what the hovers, climb and "
+                   "descent leave; overrides flight.duration_s")
+      ->check(CLI::PositiveNumber);
+  simulate->add_flag("--no-images", options->no_images,
+                     "skip rendering: calibration, IMU, ground truth and landing truth only "
+                     "(camera tables stay empty)");
+  simulate->add_flag("--depth", options->depth,
+                     "also write cam0 ground-truth disparity: mav0/cam0/depth/<t>.png, uint16 "
+                     "disparity * 256, 0 = no surface");
+  simulate->add_flag("--force", options->force,
+                     "write into a non-empty folder, replacing an earlier simulation's mav0/, "
+                     "landing_truth/ and scenario.yaml");
+  simulate->add_flag("--quiet", options->quiet, "no progress on stderr");
+  simulate->callback([options, run] { *run = [options] { return RunSimulate(*options); }; });
+}
+
+}  // namespace perch::tools
