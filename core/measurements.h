@@ -29,7 +29,9 @@ struct RelativePoseMeasurement {
 struct FeatureObservation {
   uint64_t landmark_id = 0;
   int camera_index = 0;
-  Eigen::Vector2d uv_px = Eigen::Vector2d::Zero();  // distorted (raw image) pixel
+  // Pixel in the camera the backend's rig calibration describes (the visual frontend
+  // emits rectified pixels, with the rectified rig).
+  Eigen::Vector2d uv_px = Eigen::Vector2d::Zero();
   double sigma_px = 1.0;                            // isotropic pixel noise
 };
 

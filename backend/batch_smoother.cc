@@ -1,0 +1,44 @@
+#include "backend/batch_smoother.h"
+
+#include <algorithm>
+#include <chrono>
+
+namespace perch::backend {
+
+BatchSmoother::BatchSmoother(const BackendConfig& config, const core::StereoRigCalibration& rig)
+    : config_(config), graph_(config, rig) {}
+
+std::string BatchSmoother::AddKeyframe(const KeyframeInput& input,
+                                       const std::optional<KeyframeState>& initial) {
+  const bool first = graph_.NumKeyframes() == 0;
+  const std::string not_added = graph_.AddKeyframe(input, initial);
+  if (!not_added.empty()) return not_added;
+  const PriorFactorConfig& priors = config_.factors.priors;
+  if (first && !(priors.enabled && priors.pose)) {
+    graph_.graph().SetBlockConstant(graph_.MutableKeyframe(input.t_ns).pose.data(), true);
+  }
+  return "";
+}
+
+BatchReport BatchSmoother::Optimize() {
+  BatchReport report;
+  if (graph_.NumKeyframes() == 0) {
+    report.failure = "no keyframes";
+    return report;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const KeyframeGraph::Snapshot before = graph_.TakeSnapshot();
+  ceres::Solver::Summary summary;
+  report.failure = graph_.SolveAndCheck(config_.batch.solver, &summary);
+  report.solve_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.iterations = std::max(0, static_cast<int>(summary.iterations.size()) - 1);
+  report.initial_cost = summary.initial_cost;
+  report.final_cost = summary.final_cost;
+  report.solver_summary = summary.FullReport();
+  report.ok = report.failure.empty();
+  if (!report.ok) graph_.Restore(before);
+  return report;
+}
+
+}  // namespace perch::backend

@@ -1,0 +1,29 @@
+#pragma once
+// Event counters of the backend: rejected inputs, failed or diverged solves and the
+// fallbacks they caused. Reports show them; tests assert them.
+
+#include <cstdint>
+
+namespace perch::backend {
+
+struct HealthCounters {
+  int64_t keyframes_added = 0;
+  int64_t keyframes_rejected = 0;  // dropped by the fallback after an unhealthy solve
+  // Causes of unhealthy solves (one solve can count in several).
+  int64_t failed_solves = 0;         // Ceres reported no usable solution
+  int64_t non_finite_states = 0;     // a state became NaN or infinite
+  int64_t bias_limit_exceeded = 0;   // |b_g| or |b_a| beyond the health limits
+  int64_t speed_limit_exceeded = 0;  // |v| beyond the health limit
+  // Rejected inputs (the rest of the keyframe is used).
+  int64_t rejected_observations = 0;          // non-finite pixel or sigma, bad camera, duplicate
+  int64_t unknown_landmark_observations = 0;  // landmark never declared or already retired
+  int64_t rejected_new_landmarks = 0;         // non-finite position or duplicate id
+  int64_t rejected_imu_segments = 0;          // unusable samples or times not matching
+  int64_t rejected_relative_poses = 0;        // unknown keyframe, bad information
+  // Normal operation.
+  int64_t imu_reintegrations = 0;
+  int64_t marginalizations = 0;
+  int64_t marginalization_failed_residuals = 0;  // residuals that did not evaluate, left out
+};
+
+}  // namespace perch::backend

@@ -1,0 +1,81 @@
+#pragma once
+// Initial gravity direction, velocity and biases, from the first frames of a flight.
+//
+// World frame: z up, gravity g_world = (0, 0, -g). Yaw is unobservable from the IMU; both
+// methods pick the rotation that tilts the measured "up" onto world z with no rotation
+// about it (the shortest arc), so the world x axis follows the body (static) or the
+// visual frame (moving) as closely as the tilt allows.
+//
+// Static start: over the last window_s of samples the IMU must be still (standard
+// deviation of the accelerometer and gyro vectors below thresholds) and the mean specific
+// force within max_gravity_error_m_s2 of g. At rest f = R_world_imu^T (0, 0, g), so the
+// mean accelerometer gives roll and pitch; the mean gyro is the gyro bias; v = 0; the
+// accel bias stays 0 (at rest it cannot be told apart from a tilt).
+//
+// Moving start (visual-inertial alignment, after VINS-Mono, Qin et al., T-RO 2018, and
+// ORB-SLAM3's inertial initialization): given the frontend's keyframe poses
+// T_visual_body in an arbitrary visual frame and the IMU segments between them,
+//   1. gyro bias: least squares on the rotation residuals Log(dR(b_g)^T R_i^T R_j) with the
+//      preintegration's bias Jacobian (a few Gauss-Newton steps);
+//   2. velocities, gravity (and the scale s when estimate_scale), linear least squares on
+//      the preintegrated deltas of consecutive keyframes, IMU states in the visual frame:
+//        s (p_j - p_i) + (R_j - R_i) p_b_i = v_i dt + g dt^2 / 2 + R_i dp,
+//        v_j = v_i + g dt + R_i dv;
+//   3. |g| = gravity: the direction is refined on its 2-dof tangent with the magnitude
+//      fixed (VINS-Mono's RefineGravity), re-solving the velocities;
+//   4. R_world_visual turns g onto -z; the states are rotated into the world frame.
+// The accel bias is left at 0: over a few keyframes it is nearly indistinguishable from a
+// gravity tilt; the window estimates it afterwards.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+#include "backend/backend_config.h"
+#include "backend/states.h"
+#include "core/calibration.h"
+#include "core/imu_segment.h"
+#include "core/se3.h"
+#include "core/sensor_types.h"
+
+namespace perch::backend {
+
+struct StaticInitialization {
+  bool ok = false;
+  std::string reason;   // why not (yet), when !ok
+  KeyframeState state;  // at the last sample: R_world_body, p = 0, v = 0, b_g, b_a = 0
+  double accel_std_m_s2 = 0.0;
+  double gyro_std_rad_s = 0.0;
+};
+
+// `samples` in time order; the last window_s seconds are used. gravity_m_s2 is g.
+StaticInitialization InitializeStatic(const std::vector<core::ImuSample>& samples,
+                                      const core::ImuCalibration& imu,
+                                      const StaticInitConfig& config, double gravity_m_s2);
+
+struct AlignmentFrame {
+  int64_t t_ns = 0;
+  core::SE3d T_visual_body;
+};
+
+struct VisualInertialAlignment {
+  bool ok = false;
+  std::string reason;  // why not (yet), when !ok
+  Eigen::Quaterniond q_world_visual = Eigen::Quaterniond::Identity();
+  double scale = 1.0;  // metric / visual (1 unless estimate_scale)
+  Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gravity_visual = Eigen::Vector3d::Zero();  // unconstrained LS estimate
+  std::vector<KeyframeState> states;  // one per frame, world frame (T_world_body, v_world, b_g)
+};
+
+// segments[k] spans frames[k].t_ns to frames[k + 1].t_ns (one fewer than frames).
+// Throws core::DegenerateInputError when the segments do not match the frames or cannot
+// be preintegrated.
+VisualInertialAlignment AlignVisualInertial(const std::vector<AlignmentFrame>& frames,
+                                            const std::vector<core::ImuSegment>& segments,
+                                            const core::ImuCalibration& imu,
+                                            const AlignmentConfig& config,
+                                            const factors::ImuPreintegrationConfig& preintegration);
+
+}  // namespace perch::backend

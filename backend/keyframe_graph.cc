@@ -1,0 +1,611 @@
+#include "backend/keyframe_graph.h"
+
+#include <ceres/covariance.h>
+#include <glog/logging.h>
+
+#include <cmath>
+#include <iterator>
+#include <sstream>
+#include <utility>
+
+#include "core/error.h"
+#include "factors/imu_factor.h"
+#include "factors/marginalization.h"
+#include "factors/prior_factors.h"
+#include "factors/relative_pose_factor.h"
+#include "factors/robust_loss.h"
+
+namespace perch::backend {
+namespace {
+
+using RowMajorMatrix6d = Eigen::Matrix<double, 6, 6, Eigen::RowMajor>;
+
+template <class Container>
+bool AllFinite(const Container& values) {
+  for (double value : values) {
+    if (!std::isfinite(value)) return false;
+  }
+  return true;
+}
+
+bool IsFinitePose(const core::SE3d& T) {
+  return T.translation().allFinite() && T.quaternion().coeffs().allFinite();
+}
+
+std::string Format(double value) {
+  std::ostringstream out;
+  out.precision(3);
+  out << value;
+  return out.str();
+}
+
+std::unique_ptr<ceres::LossFunction> MakeLossPtr(const factors::RobustLossConfig& config) {
+  return std::unique_ptr<ceres::LossFunction>(factors::MakeLoss(config));
+}
+
+ceres::LinearSolverType CeresSolverType(SolverType type) {
+  switch (type) {
+    case SolverType::kDenseSchur:
+      return ceres::DENSE_SCHUR;
+    case SolverType::kSparseSchur:
+      return ceres::SPARSE_SCHUR;
+    case SolverType::kSparseNormalCholesky:
+      return ceres::SPARSE_NORMAL_CHOLESKY;
+    case SolverType::kDenseNormalCholesky:
+      return ceres::DENSE_NORMAL_CHOLESKY;
+  }
+  return ceres::DENSE_SCHUR;
+}
+
+// The prior of `result` re-expressed around the frozen values x_f of its blocks: with
+// r(x) = J Minus(x, x0) + r0 linearized at the current x0, r'(x) = J Minus(x, x_f) + r0'
+// with r0' = r0 - J Minus(x0, x_f) agrees with it at x0, and its Jacobian evaluated at the
+// frozen values (what FejCostFunction asks for) is exactly J in the pose tangent. Anchored
+// at x0 instead, the Jacobian at x_f would carry the rotation Jacobian of
+// Log(q_f q0^-1) and break the null space by the distance between the two points.
+std::unique_ptr<factors::MarginalizationPrior> AnchorAtFrozenValues(
+    const factors::MarginalizationPrior& prior, const std::vector<double*>& blocks,
+    const FactorGraph& graph) {
+  std::vector<factors::LinearizationPoint> points = prior.kept();
+  Eigen::VectorXd delta(prior.jacobian().cols());
+  int offset = 0;
+  for (size_t k = 0; k < points.size(); ++k) {
+    factors::LinearizationPoint& point = points[k];
+    const double* frozen = graph.FrozenValue(blocks[k]);
+    CHECK(frozen != nullptr);
+    const Eigen::VectorXd x0 = point.x0;
+    point.x0 = Eigen::Map<const Eigen::VectorXd>(frozen, point.AmbientSize());
+    if (point.kind == factors::BlockKind::kPose) {
+      delta.segment<6>(offset) = factors::PoseMinus(x0.data(), frozen);
+    } else {
+      delta.segment(offset, point.AmbientSize()) = x0 - point.x0;
+    }
+    offset += point.TangentSize();
+  }
+  const Eigen::VectorXd residual = prior.residual_at_linearization() - prior.jacobian() * delta;
+  return std::make_unique<factors::MarginalizationPrior>(std::move(points), prior.jacobian(),
+                                                         residual);
+}
+
+}  // namespace
+
+KeyframeGraph::KeyframeGraph(const BackendConfig& config, const core::StereoRigCalibration& rig)
+    : config_(config), rig_(rig) {
+  config_.Validate();
+  if (config_.factors.visual.enabled) {
+    cameras_.reserve(2);  // factors keep pointers into it
+    cameras_.emplace_back(rig.left);
+    if (rig.right.width > 0) cameras_.emplace_back(rig.right);
+  }
+  graph_.SetSourceEnabled(FactorSource::kVisual, config_.factors.visual.enabled);
+  graph_.SetSourceEnabled(FactorSource::kImu, config_.factors.imu.enabled);
+  graph_.SetSourceEnabled(FactorSource::kIcp, config_.factors.icp.enabled);
+}
+
+std::string KeyframeGraph::AddKeyframe(const KeyframeInput& input,
+                                       const std::optional<KeyframeState>& initial) {
+  if (!keyframes_.empty() && input.t_ns <= Newest().t_ns) {
+    return "keyframe time " + std::to_string(input.t_ns) + " ns is not after the newest (" +
+           std::to_string(Newest().t_ns) + " ns)";
+  }
+  KeyframeRecord* previous = keyframes_.empty() ? nullptr : &keyframes_.rbegin()->second;
+  std::unique_ptr<ceres::CostFunction> imu_factor;
+  std::unique_ptr<factors::ImuPreintegration> imu = Preintegrate(input, previous, &imu_factor);
+  KeyframeRecord& keyframe = keyframes_[input.t_ns];
+  keyframe.state = initial.has_value() ? *initial : InitialState(input, previous, imu.get());
+  keyframe.state.t_ns = input.t_ns;
+  keyframe.imu = std::move(imu);
+  AddStateBlocks(&keyframe.state);
+  if (imu_factor != nullptr) AddImuFactor(previous, &keyframe, std::move(imu_factor));
+  AddPriors(&keyframe, previous == nullptr);
+  if (config_.factors.visual.enabled) {
+    AddNewLandmarks(input, &keyframe);
+    AddObservations(input, &keyframe);
+  }
+  AddRelativePoses(input);
+  ++counters_.keyframes_added;
+  return "";
+}
+
+std::unique_ptr<factors::ImuPreintegration> KeyframeGraph::Preintegrate(
+    const KeyframeInput& input, const KeyframeRecord* previous,
+    std::unique_ptr<ceres::CostFunction>* factor) {
+  if (!uses_imu() || !input.imu.has_value() || previous == nullptr) return nullptr;
+  const core::ImuSegment& segment = *input.imu;
+  if (segment.t0_ns != previous->state.t_ns || segment.t1_ns != input.t_ns) {
+    ++counters_.rejected_imu_segments;
+    return nullptr;
+  }
+  try {
+    auto preintegration = std::make_unique<factors::ImuPreintegration>(
+        segment, rig_.imu, config_.factors.imu.preintegration, previous->state.gyro_bias_vector(),
+        previous->state.accel_bias_vector());
+    factor->reset(factors::ImuFactor::Create(*preintegration));
+    return preintegration;
+  } catch (const core::DegenerateInputError&) {
+    // Unusable samples, or a covariance that is not positive definite.
+    ++counters_.rejected_imu_segments;
+    return nullptr;
+  }
+}
+
+KeyframeState KeyframeGraph::InitialState(const KeyframeInput& input,
+                                          const KeyframeRecord* previous,
+                                          const factors::ImuPreintegration* imu) const {
+  KeyframeState state;
+  if (previous != nullptr) state = previous->state;
+  state.t_ns = input.t_ns;
+  if (previous != nullptr && imu != nullptr) {
+    const factors::BodyState predicted =
+        imu->Predict({previous->state.T_world_body(), previous->state.v_world()},
+                     previous->state.gyro_bias_vector(), previous->state.accel_bias_vector());
+    state.SetPose(predicted.T_world_body);
+    state.SetVelocity(predicted.v_world);
+  }
+  if (input.T_world_body_guess.has_value() && IsFinitePose(*input.T_world_body_guess)) {
+    state.SetPose(*input.T_world_body_guess);
+  }
+  return state;
+}
+
+void KeyframeGraph::AddStateBlocks(KeyframeState* state) {
+  graph_.AddPoseBlock(state->pose.data());
+  if (!uses_imu()) return;
+  graph_.AddVectorBlock(state->velocity.data(), 3);
+  graph_.AddVectorBlock(state->gyro_bias.data(), 3);
+  graph_.AddVectorBlock(state->accel_bias.data(), 3);
+}
+
+void KeyframeGraph::AddPriors(KeyframeRecord* keyframe, bool first) {
+  const PriorFactorConfig& priors = config_.factors.priors;
+  KeyframeState& state = keyframe->state;
+  if (first && priors.enabled && priors.pose) {
+    core::Vector6d inverse_sigmas;
+    inverse_sigmas << Eigen::Vector3d::Constant(1.0 / priors.position_sigma_m),
+        1.0 / priors.roll_pitch_sigma_rad, 1.0 / priors.roll_pitch_sigma_rad,
+        1.0 / priors.yaw_sigma_rad;
+    graph_.AddFactor(FactorSource::kPrior,
+                     std::unique_ptr<ceres::CostFunction>(factors::PosePriorFactor::Create(
+                         state.T_world_body(), inverse_sigmas.asDiagonal())),
+                     nullptr, {state.pose.data()});
+  }
+  if (!uses_imu()) return;
+  // Without an IMU link the velocity and biases of a later keyframe would be free.
+  const bool unlinked = !first && !keyframe->imu_factor.has_value();
+  const bool velocity_prior = unlinked || (first && priors.enabled && priors.velocity);
+  const bool bias_priors = unlinked || (first && priors.enabled && priors.biases);
+  const auto add_prior = [&](std::array<double, 3>& block, double sigma) {
+    graph_.AddFactor(FactorSource::kPrior,
+                     std::unique_ptr<ceres::CostFunction>(factors::Vector3PriorFactor::Create(
+                         Eigen::Vector3d(block.data()), Eigen::Matrix3d::Identity() / sigma)),
+                     nullptr, {block.data()});
+  };
+  if (velocity_prior) add_prior(state.velocity, priors.velocity_sigma_m_s);
+  if (bias_priors) {
+    add_prior(state.gyro_bias, priors.gyro_bias_sigma_rad_s);
+    add_prior(state.accel_bias, priors.accel_bias_sigma_m_s2);
+  }
+}
+
+void KeyframeGraph::AddImuFactor(KeyframeRecord* previous, KeyframeRecord* keyframe,
+                                 std::unique_ptr<ceres::CostFunction> factor) {
+  KeyframeState& i = previous->state;
+  KeyframeState& j = keyframe->state;
+  keyframe->imu_factor =
+      graph_.AddFactor(FactorSource::kImu, std::move(factor), MakeLossPtr(config_.factors.imu.loss),
+                       {i.pose.data(), i.velocity.data(), i.gyro_bias.data(), i.accel_bias.data(),
+                        j.pose.data(), j.velocity.data(), j.gyro_bias.data(), j.accel_bias.data()});
+}
+
+void KeyframeGraph::AddNewLandmarks(const KeyframeInput& input, KeyframeRecord* keyframe) {
+  for (const core::NewLandmark& new_landmark : input.new_landmarks) {
+    if (!new_landmark.p_world_initial.allFinite() || landmarks_.count(new_landmark.id) > 0) {
+      ++counters_.rejected_new_landmarks;
+      continue;
+    }
+    LandmarkRecord& landmark = landmarks_[new_landmark.id];
+    landmark.state.id = new_landmark.id;
+    landmark.state.anchor_t_ns = input.t_ns;
+    Eigen::Map<Eigen::Vector3d>(landmark.state.p_world.data()) = new_landmark.p_world_initial;
+    keyframe->anchored.push_back(new_landmark.id);
+  }
+}
+
+bool KeyframeGraph::ValidObservation(const core::FeatureObservation& observation) const {
+  return observation.camera_index >= 0 &&
+         observation.camera_index < static_cast<int>(cameras_.size()) &&
+         observation.uv_px.allFinite() && std::isfinite(observation.sigma_px) &&
+         observation.sigma_px > 0.0;
+}
+
+void KeyframeGraph::AddObservations(const KeyframeInput& input, KeyframeRecord* keyframe) {
+  const std::vector<core::FeatureObservation>& observations = input.observations.observations;
+  if (input.observations.t_ns != input.t_ns) {
+    counters_.rejected_observations += static_cast<int64_t>(observations.size());
+    return;
+  }
+  std::map<uint64_t, LandmarkObservation> by_landmark;  // ordered: deterministic factors
+  for (const core::FeatureObservation& observation : observations) {
+    if (!ValidObservation(observation)) {
+      ++counters_.rejected_observations;
+      continue;
+    }
+    if (landmarks_.count(observation.landmark_id) == 0) {
+      ++counters_.unknown_landmark_observations;
+      continue;
+    }
+    LandmarkObservation& entry = by_landmark[observation.landmark_id];
+    const int camera = observation.camera_index;
+    if (entry.seen[camera]) {
+      ++counters_.rejected_observations;
+      continue;
+    }
+    entry.t_ns = input.t_ns;
+    entry.seen[camera] = true;
+    entry.uv_px[camera] = observation.uv_px;
+    entry.sigma_px[camera] = observation.sigma_px * config_.factors.visual.pixel_sigma_scale;
+  }
+  for (auto& [id, observation] : by_landmark) {
+    LandmarkRecord& landmark = landmarks_.at(id);
+    landmark.observations.push_back(observation);
+    keyframe->observed.push_back(id);
+    SyncLandmark(&landmark);
+  }
+}
+
+void KeyframeGraph::AddRelativePoses(const KeyframeInput& input) {
+  for (const core::RelativePoseMeasurement& measurement : input.relative_poses) {
+    const FactorSource source =
+        measurement.source == "visual" ? FactorSource::kVisual : FactorSource::kIcp;
+    if (!HasKeyframe(measurement.t_from_ns) || !HasKeyframe(measurement.t_to_ns) ||
+        measurement.t_from_ns == measurement.t_to_ns || !IsFinitePose(measurement.T_from_to) ||
+        !measurement.information.allFinite()) {
+      ++counters_.rejected_relative_poses;
+      continue;
+    }
+    std::unique_ptr<ceres::CostFunction> cost;
+    try {
+      cost.reset(factors::RelativePoseFactor::Create(
+          measurement.T_from_to, measurement.information * config_.factors.icp.information_scale));
+    } catch (const core::DegenerateInputError&) {
+      ++counters_.rejected_relative_poses;
+      continue;
+    }
+    graph_.AddFactor(source, std::move(cost), MakeLossPtr(config_.factors.icp.loss),
+                     {keyframes_.at(measurement.t_from_ns).state.pose.data(),
+                      keyframes_.at(measurement.t_to_ns).state.pose.data()});
+  }
+}
+
+void KeyframeGraph::SyncLandmark(LandmarkRecord* landmark) {
+  const bool wanted = graph_.IsSourceEnabled(FactorSource::kVisual) &&
+                      static_cast<int>(landmark->observations.size()) >=
+                          config_.factors.visual.min_observing_keyframes;
+  double* block = landmark->state.p_world.data();
+  if (!wanted) {
+    if (!landmark->in_problem) return;
+    graph_.RemoveBlock(block);  // and its factors
+    for (LandmarkObservation& observation : landmark->observations) observation.factor.reset();
+    landmark->in_problem = false;
+    return;
+  }
+  if (!landmark->in_problem) {
+    graph_.AddVectorBlock(block, 3);
+    landmark->in_problem = true;
+  }
+  for (LandmarkObservation& observation : landmark->observations) {
+    if (!observation.factor.has_value()) AddVisualFactor(landmark, &observation);
+  }
+}
+
+// One factor per (landmark, keyframe): a stereo pair is one 4-row residual block, which
+// halves the solver's per-block overhead compared to two mono blocks (measured in
+// tools/bench/backend_bench.cc, even though mixed 2- and 4-row blocks keep Ceres off its
+// fixed-size Schur eliminators).
+void KeyframeGraph::AddVisualFactor(LandmarkRecord* landmark, LandmarkObservation* observation) {
+  std::unique_ptr<ceres::CostFunction> cost;
+  if (observation->seen[0] && observation->seen[1]) {
+    Eigen::Vector4d uv;
+    uv << observation->uv_px[0], observation->uv_px[1];
+    const Eigen::Vector4d inverse_sigmas(
+        1.0 / observation->sigma_px[0], 1.0 / observation->sigma_px[0],
+        1.0 / observation->sigma_px[1], 1.0 / observation->sigma_px[1]);
+    cost = std::make_unique<AnalyticReprojectionCost<2>>(
+        std::array<const RigCamera*, 2>{&cameras_[0], &cameras_[1]}, uv,
+        inverse_sigmas.asDiagonal());
+  } else {
+    const int camera = observation->seen[0] ? 0 : 1;
+    cost = std::make_unique<AnalyticReprojectionCost<1>>(
+        std::array<const RigCamera*, 1>{&cameras_[camera]}, observation->uv_px[camera],
+        Eigen::Matrix2d::Identity() / observation->sigma_px[camera]);
+  }
+  observation->factor = graph_.AddFactor(
+      FactorSource::kVisual, std::move(cost), MakeLossPtr(config_.factors.visual.loss),
+      {keyframes_.at(observation->t_ns).state.pose.data(), landmark->state.p_world.data()});
+}
+
+void KeyframeGraph::RemoveObservation(LandmarkRecord* landmark, int64_t t_ns) {
+  auto& observations = landmark->observations;
+  for (auto it = observations.begin(); it != observations.end(); ++it) {
+    if (it->t_ns != t_ns) continue;
+    if (it->factor.has_value()) graph_.RemoveFactor(*it->factor);
+    observations.erase(it);
+    return;
+  }
+}
+
+void KeyframeGraph::EraseLandmark(uint64_t id) {
+  auto it = landmarks_.find(id);
+  if (it == landmarks_.end()) return;
+  if (it->second.in_problem) graph_.RemoveBlock(it->second.state.p_world.data());
+  landmarks_.erase(it);
+}
+
+std::vector<double*> KeyframeGraph::KeyframeBlocks(int64_t t_ns) {
+  KeyframeState& state = keyframes_.at(t_ns).state;
+  std::vector<double*> blocks = {state.pose.data()};
+  if (uses_imu()) {
+    blocks.push_back(state.velocity.data());
+    blocks.push_back(state.gyro_bias.data());
+    blocks.push_back(state.accel_bias.data());
+  }
+  return blocks;
+}
+
+std::vector<double*> KeyframeGraph::LandmarkBlocks() {
+  std::vector<double*> blocks;
+  for (auto& [id, landmark] : landmarks_) {
+    if (landmark.in_problem) blocks.push_back(landmark.state.p_world.data());
+  }
+  return blocks;
+}
+
+void KeyframeGraph::RemoveKeyframeBlocks(KeyframeRecord* keyframe) {
+  for (double* block : KeyframeBlocks(keyframe->state.t_ns)) graph_.RemoveBlock(block);
+}
+
+KeyframeState KeyframeGraph::RemoveOldestKeyframe(bool marginalize, bool first_estimate_jacobians) {
+  CHECK(!keyframes_.empty());
+  auto oldest = keyframes_.begin();
+  const int64_t t_ns = oldest->first;
+  KeyframeRecord& keyframe = oldest->second;
+  // Observations of landmarks anchored elsewhere are dropped, not marginalized.
+  for (uint64_t id : keyframe.observed) {
+    auto it = landmarks_.find(id);
+    if (it == landmarks_.end() || it->second.state.anchor_t_ns == t_ns) continue;
+    RemoveObservation(&it->second, t_ns);
+    SyncLandmark(&it->second);
+  }
+  std::vector<double*> marginalized = KeyframeBlocks(t_ns);
+  for (uint64_t id : keyframe.anchored) {
+    auto it = landmarks_.find(id);
+    if (it != landmarks_.end() && it->second.in_problem) {
+      marginalized.push_back(it->second.state.p_world.data());
+    }
+  }
+  factors::MarginalizationResult result;
+  if (marginalize) {
+    result = factors::Marginalize(graph_.problem(), marginalized);
+    ++counters_.marginalizations;
+    counters_.marginalization_failed_residuals += result.num_failed_residuals;
+  }
+
+  for (uint64_t id : keyframe.anchored) EraseLandmark(id);
+  const KeyframeState removed = keyframe.state;
+  RemoveKeyframeBlocks(&keyframe);
+  keyframes_.erase(oldest);
+  if (keyframes_.empty()) return removed;
+  // The IMU factor into the new oldest keyframe went with the removed blocks.
+  KeyframeRecord& new_oldest = keyframes_.begin()->second;
+  new_oldest.imu_factor.reset();
+  new_oldest.imu.reset();
+
+  if (!marginalize) {
+    graph_.SetBlockConstant(new_oldest.state.pose.data(), true);
+    return removed;
+  }
+  if (result.prior == nullptr) return removed;
+  std::unique_ptr<factors::MarginalizationPrior> prior = std::move(result.prior);
+  if (first_estimate_jacobians) {
+    graph_.FreezeLinearizationPoints(result.kept_blocks);
+    prior = AnchorAtFrozenValues(*prior, result.kept_blocks, graph_);
+  }
+  graph_.AddFactor(FactorSource::kMarginalization, std::move(prior), nullptr, result.kept_blocks);
+  return removed;
+}
+
+void KeyframeGraph::RemoveNewestKeyframe() {
+  CHECK(!keyframes_.empty());
+  auto newest = std::prev(keyframes_.end());
+  KeyframeRecord& keyframe = newest->second;
+  for (uint64_t id : keyframe.anchored) EraseLandmark(id);
+  for (uint64_t id : keyframe.observed) {
+    auto it = landmarks_.find(id);
+    if (it == landmarks_.end()) continue;
+    RemoveObservation(&it->second, keyframe.state.t_ns);
+    SyncLandmark(&it->second);
+  }
+  RemoveKeyframeBlocks(&keyframe);
+  keyframes_.erase(newest);
+}
+
+std::string KeyframeGraph::SolveAndCheck(const SolverConfig& solver,
+                                         ceres::Solver::Summary* summary) {
+  ceres::Solver::Options options;
+  options.linear_solver_type = CeresSolverType(solver.type);
+  options.max_num_iterations = solver.max_iterations;
+  options.num_threads = solver.EffectiveThreads();
+  options.function_tolerance = solver.function_tolerance;
+  options.logging_type = ceres::SILENT;
+  // The elimination order is left to Ceres: its automatic Schur ordering picks an
+  // independent set by ascending degree, stable in the problem's (deterministic) block
+  // order, which takes the landmarks (and a few velocity blocks). An explicit
+  // ParameterBlockOrdering would be as fast but orders each group by block address, so
+  // equal runs would round differently.
+  const bool schur = options.linear_solver_type == ceres::DENSE_SCHUR ||
+                     options.linear_solver_type == ceres::SPARSE_SCHUR;
+  if (schur && NumLandmarkStates() == 0) {
+    // Nothing worth eliminating (IMU-only): the normal equations are as small.
+    options.linear_solver_type = options.linear_solver_type == ceres::DENSE_SCHUR
+                                     ? ceres::DENSE_NORMAL_CHOLESKY
+                                     : ceres::SPARSE_NORMAL_CHOLESKY;
+  }
+  ceres::Solve(options, &graph_.problem(), summary);
+  if (!summary->IsSolutionUsable()) {
+    ++counters_.failed_solves;
+    return "solver failed: " + summary->message;
+  }
+  return CheckStates();
+}
+
+std::string KeyframeGraph::CheckStates() {
+  const HealthConfig& health = config_.health;
+  for (const auto& [t_ns, keyframe] : keyframes_) {
+    const KeyframeState& s = keyframe.state;
+    if (!AllFinite(s.pose) || !AllFinite(s.velocity) || !AllFinite(s.gyro_bias) ||
+        !AllFinite(s.accel_bias)) {
+      ++counters_.non_finite_states;
+      return "non-finite state at keyframe " + std::to_string(t_ns) + " ns";
+    }
+    const double gyro_bias = s.gyro_bias_vector().norm();
+    const double accel_bias = s.accel_bias_vector().norm();
+    if (gyro_bias > health.max_gyro_bias_rad_s || accel_bias > health.max_accel_bias_m_s2) {
+      ++counters_.bias_limit_exceeded;
+      return "bias beyond limits at keyframe " + std::to_string(t_ns) + " ns: |b_g| " +
+             Format(gyro_bias) + " rad/s (limit " + Format(health.max_gyro_bias_rad_s) +
+             "), |b_a| " + Format(accel_bias) + " m/s^2 (limit " +
+             Format(health.max_accel_bias_m_s2) + ")";
+    }
+    const double speed = s.v_world().norm();
+    if (speed > health.max_speed_m_s) {
+      ++counters_.speed_limit_exceeded;
+      return "speed " + Format(speed) + " m/s beyond the limit " + Format(health.max_speed_m_s) +
+             " at keyframe " + std::to_string(t_ns) + " ns";
+    }
+  }
+  for (const auto& [id, landmark] : landmarks_) {
+    if (!AllFinite(landmark.state.p_world)) {
+      ++counters_.non_finite_states;
+      return "non-finite landmark " + std::to_string(id);
+    }
+  }
+  return "";
+}
+
+void KeyframeGraph::ReintegrateImu() {
+  for (auto it = keyframes_.begin(); it != keyframes_.end(); ++it) {
+    KeyframeRecord& keyframe = it->second;
+    if (keyframe.imu == nullptr || !keyframe.imu_factor.has_value() || it == keyframes_.begin()) {
+      continue;
+    }
+    const KeyframeState& previous = std::prev(it)->second.state;
+    const Eigen::Vector3d gyro_bias = previous.gyro_bias_vector();
+    const Eigen::Vector3d accel_bias = previous.accel_bias_vector();
+    if (!keyframe.imu->NeedsReintegration(gyro_bias, accel_bias)) continue;
+    keyframe.imu->Reintegrate(gyro_bias, accel_bias);
+    try {
+      graph_.ReplaceCostFunction(
+          *keyframe.imu_factor,
+          std::unique_ptr<ceres::CostFunction>(factors::ImuFactor::Create(*keyframe.imu)));
+      ++counters_.imu_reintegrations;
+    } catch (const core::DegenerateInputError&) {
+      // The old factor stays: its first-order bias correction is still a valid model.
+    }
+  }
+}
+
+KeyframeGraph::Snapshot KeyframeGraph::TakeSnapshot() {
+  Snapshot snapshot;
+  const auto save = [&](double* block, size_t size) {
+    snapshot.blocks.emplace_back(block, std::vector<double>(block, block + size));
+  };
+  for (auto& [t_ns, keyframe] : keyframes_) {
+    KeyframeState& s = keyframe.state;
+    save(s.pose.data(), s.pose.size());
+    save(s.velocity.data(), 3);
+    save(s.gyro_bias.data(), 3);
+    save(s.accel_bias.data(), 3);
+  }
+  for (auto& [id, landmark] : landmarks_) save(landmark.state.p_world.data(), 3);
+  return snapshot;
+}
+
+void KeyframeGraph::Restore(const Snapshot& snapshot) {
+  for (const auto& [block, values] : snapshot.blocks) {
+    std::copy(values.begin(), values.end(), block);
+  }
+}
+
+std::optional<core::Matrix6d> KeyframeGraph::PoseCovariance(int64_t t_ns) {
+  double* pose = keyframes_.at(t_ns).state.pose.data();
+  ceres::Covariance::Options options;
+  options.num_threads = 1;
+  ceres::Covariance covariance(options);
+  const std::vector<std::pair<const double*, const double*>> blocks = {{pose, pose}};
+  if (!covariance.Compute(blocks, &graph_.problem())) return std::nullopt;
+  RowMajorMatrix6d solver_covariance;
+  if (!covariance.GetCovarianceBlockInTangentSpace(pose, pose, solver_covariance.data())) {
+    return std::nullopt;
+  }
+  // Ceres' quaternion tangent rotates by twice its value (factors/pose_manifold.h).
+  core::Vector6d scale;
+  scale << 1, 1, 1, 2, 2, 2;
+  return core::Matrix6d(scale.asDiagonal() * solver_covariance * scale.asDiagonal());
+}
+
+void KeyframeGraph::SetSourceEnabled(FactorSource source, bool enabled) {
+  graph_.SetSourceEnabled(source, enabled);
+  if (enabled) return;
+  if (source == FactorSource::kVisual) {
+    for (auto& [id, landmark] : landmarks_) {
+      for (LandmarkObservation& observation : landmark.observations) observation.factor.reset();
+      SyncLandmark(&landmark);
+    }
+  }
+  if (source == FactorSource::kImu) {
+    for (auto& [t_ns, keyframe] : keyframes_) keyframe.imu_factor.reset();
+  }
+}
+
+std::vector<KeyframeState> KeyframeGraph::Keyframes() const {
+  std::vector<KeyframeState> states;
+  states.reserve(keyframes_.size());
+  for (const auto& [t_ns, keyframe] : keyframes_) states.push_back(keyframe.state);
+  return states;
+}
+
+std::vector<LandmarkState> KeyframeGraph::Landmarks() const {
+  std::vector<LandmarkState> states;
+  for (const auto& [id, landmark] : landmarks_) {
+    if (landmark.in_problem) states.push_back(landmark.state);
+  }
+  return states;
+}
+
+size_t KeyframeGraph::NumLandmarkStates() const {
+  size_t count = 0;
+  for (const auto& [id, landmark] : landmarks_) count += landmark.in_problem ? 1 : 0;
+  return count;
+}
+
+}  // namespace perch::backend

@@ -1,0 +1,169 @@
+#pragma once
+// Keyframe and landmark states plus the factors the measurements of each keyframe make;
+// the common part of the sliding-window and batch smoothers.
+//
+// Per keyframe (states in backend/states.h):
+// - IMU (factors.imu.enabled): velocity and bias blocks, an IMU factor from the previous
+//   keyframe when the segment spans exactly [previous t, t]. A keyframe without that link
+//   (the first, or after a rejected segment) gets the velocity and bias priors instead.
+// - Priors (factors.priors): on the first keyframe, the pose prior (the gauge) and the
+//   velocity and bias priors.
+// - Visual: one reprojection factor per (landmark, keyframe), stereo when both cameras
+//   saw it (backend/analytic_reprojection_cost.h, the residual of
+//   factors/reprojection_factor.h with analytic Jacobians). A landmark becomes a state once
+//   visual.min_observing_keyframes keyframes see it (its earlier observations then get their
+//   factors too), and stops being one when removals bring it below.
+// - Relative poses: one factor per measurement between two keyframes in the graph; source
+//   "visual" when the measurement's source is "visual", else "icp".
+// Bad inputs are rejected one by one and counted (HealthCounters); they never throw.
+//
+// Removing a keyframe (RemoveOldestKeyframe) either marginalizes it with the landmarks it
+// anchors into a prior (VINS-Mono style; its observations of other landmarks are dropped,
+// since folding them in would need those landmarks marginalized too and would densify the
+// prior), or drops its factors (and holds the new oldest pose constant as the gauge).
+// A landmark leaves with its anchor keyframe; later observations of its id count as
+// unknown_landmark_observations, so a frontend should re-declare a long track under a new
+// id once its anchor has left the window (tests/backend/synthetic_vio.h does this after
+// max_track_keyframes).
+
+#include <ceres/solver.h>
+
+#include <Eigen/Core>
+#include <array>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "backend/analytic_reprojection_cost.h"
+#include "backend/backend_config.h"
+#include "backend/factor_graph.h"
+#include "backend/health.h"
+#include "backend/keyframe_input.h"
+#include "backend/states.h"
+#include "core/calibration.h"
+#include "factors/imu_preintegration.h"
+
+namespace perch::backend {
+
+class KeyframeGraph {
+ public:
+  // Throws core::InputError when a camera calibration is unusable. A rig whose right camera
+  // has width 0 is monocular.
+  KeyframeGraph(const BackendConfig& config, const core::StereoRigCalibration& rig);
+
+  // Adds the keyframe's states and factors; `initial` (its t_ns is ignored) overrides the
+  // initial value, otherwise it comes from the pose guess and the IMU prediction. Returns
+  // an empty string, or why the keyframe was not added (times not increasing).
+  std::string AddKeyframe(const KeyframeInput& input,
+                          const std::optional<KeyframeState>& initial = std::nullopt);
+
+  // Removes the oldest keyframe: marginalized into a prior when `marginalize`, else its
+  // factors are dropped. Returns its last estimate.
+  KeyframeState RemoveOldestKeyframe(bool marginalize, bool first_estimate_jacobians);
+  // Removes the newest keyframe and everything it brought (the health fallback).
+  void RemoveNewestKeyframe();
+
+  // Runs the solver, then checks the result; returns an empty string when healthy, else
+  // the reason. Does not restore anything (see Snapshot / Restore).
+  std::string SolveAndCheck(const SolverConfig& solver, ceres::Solver::Summary* summary);
+  // Re-integrates the IMU segments whose bias estimate moved beyond the thresholds.
+  void ReintegrateImu();
+
+  // Copies of all state values, to undo a solve.
+  struct Snapshot {
+    std::vector<std::pair<double*, std::vector<double>>> blocks;
+  };
+  Snapshot TakeSnapshot();
+  void Restore(const Snapshot& snapshot);
+
+  // Marginal covariance of a keyframe pose in the pose tangent [dp (world), dtheta (world,
+  // left)], from ceres::Covariance on the current problem. Nullopt when not computable.
+  std::optional<core::Matrix6d> PoseCovariance(int64_t t_ns);
+
+  size_t NumKeyframes() const { return keyframes_.size(); }
+  bool HasKeyframe(int64_t t_ns) const { return keyframes_.count(t_ns) > 0; }
+  const KeyframeState& Keyframe(int64_t t_ns) const { return keyframes_.at(t_ns).state; }
+  KeyframeState& MutableKeyframe(int64_t t_ns) { return keyframes_.at(t_ns).state; }
+  const KeyframeState& Newest() const { return keyframes_.rbegin()->second.state; }
+  const KeyframeState& Oldest() const { return keyframes_.begin()->second.state; }
+  std::vector<KeyframeState> Keyframes() const;
+  // Landmarks that are states of the problem, by id.
+  std::vector<LandmarkState> Landmarks() const;
+  size_t NumLandmarkStates() const;
+
+  // Ablation at run time: switching a source off removes its factors (landmarks leave the
+  // problem with their visual factors); switching it on affects later measurements (a
+  // landmark returns with all its observations at its next one).
+  void SetSourceEnabled(FactorSource source, bool enabled);
+
+  FactorGraph& graph() { return graph_; }
+  const FactorGraph& graph() const { return graph_; }
+  HealthCounters& counters() { return counters_; }
+  const HealthCounters& counters() const { return counters_; }
+  const BackendConfig& config() const { return config_; }
+  bool uses_imu() const { return config_.factors.imu.enabled; }
+
+  // The state blocks of a keyframe in the problem (pose first).
+  std::vector<double*> KeyframeBlocks(int64_t t_ns);
+  // Blocks of landmarks that are states of the problem.
+  std::vector<double*> LandmarkBlocks();
+
+ private:
+  struct LandmarkObservation {
+    int64_t t_ns = 0;
+    std::array<bool, 2> seen{false, false};  // by camera 0 / 1
+    std::array<Eigen::Vector2d, 2> uv_px{Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+    std::array<double, 2> sigma_px{1.0, 1.0};
+    std::optional<FactorId> factor;  // none while the landmark is not in the problem
+  };
+  struct LandmarkRecord {
+    LandmarkState state;
+    std::vector<LandmarkObservation> observations;  // at most one per keyframe
+    bool in_problem = false;
+  };
+  struct KeyframeRecord {
+    KeyframeState state;
+    // Segment from the previous keyframe, when linked by an IMU factor.
+    std::unique_ptr<factors::ImuPreintegration> imu;
+    std::optional<FactorId> imu_factor;
+    std::vector<uint64_t> observed;  // landmarks observed here
+    std::vector<uint64_t> anchored;  // landmarks introduced here
+  };
+
+  // The segment's preintegration and IMU factor, or nullptr when it cannot link the
+  // keyframe to `previous` (counted).
+  std::unique_ptr<factors::ImuPreintegration> Preintegrate(
+      const KeyframeInput& input, const KeyframeRecord* previous,
+      std::unique_ptr<ceres::CostFunction>* factor);
+  KeyframeState InitialState(const KeyframeInput& input, const KeyframeRecord* previous,
+                             const factors::ImuPreintegration* imu) const;
+  void AddStateBlocks(KeyframeState* state);
+  void AddPriors(KeyframeRecord* keyframe, bool first);
+  void AddImuFactor(KeyframeRecord* previous, KeyframeRecord* keyframe,
+                    std::unique_ptr<ceres::CostFunction> factor);
+  void AddNewLandmarks(const KeyframeInput& input, KeyframeRecord* keyframe);
+  void AddObservations(const KeyframeInput& input, KeyframeRecord* keyframe);
+  void AddRelativePoses(const KeyframeInput& input);
+  bool ValidObservation(const core::FeatureObservation& observation) const;
+
+  // Brings a landmark's problem membership and factors in line with its observations.
+  void SyncLandmark(LandmarkRecord* landmark);
+  void AddVisualFactor(LandmarkRecord* landmark, LandmarkObservation* observation);
+  void RemoveObservation(LandmarkRecord* landmark, int64_t t_ns);
+  void EraseLandmark(uint64_t id);
+  void RemoveKeyframeBlocks(KeyframeRecord* keyframe);
+
+  std::string CheckStates();
+
+  BackendConfig config_;
+  core::StereoRigCalibration rig_;
+  std::vector<RigCamera> cameras_;  // before graph_: the factors point at them
+  FactorGraph graph_;
+  std::map<int64_t, KeyframeRecord> keyframes_;  // map nodes: stable state addresses
+  std::map<uint64_t, LandmarkRecord> landmarks_;
+  HealthCounters counters_;
+};
+
+}  // namespace perch::backend

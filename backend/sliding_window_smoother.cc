@@ -1,0 +1,56 @@
+#include "backend/sliding_window_smoother.h"
+
+#include <algorithm>
+#include <chrono>
+
+namespace perch::backend {
+namespace {
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
+SlidingWindowSmoother::SlidingWindowSmoother(const BackendConfig& config,
+                                             const core::StereoRigCalibration& rig)
+    : config_(config), graph_(config, rig) {}
+
+UpdateReport SlidingWindowSmoother::AddKeyframe(const KeyframeInput& input) {
+  UpdateReport report;
+  const bool first = graph_.NumKeyframes() == 0;
+  const std::string not_added = graph_.AddKeyframe(input, first ? initial_state_ : std::nullopt);
+  if (!not_added.empty()) {
+    ++graph_.counters().keyframes_rejected;
+    report.rejection_reason = not_added;
+    return report;
+  }
+
+  const auto solve_start = std::chrono::steady_clock::now();
+  const KeyframeGraph::Snapshot before = graph_.TakeSnapshot();
+  ceres::Solver::Summary summary;
+  const std::string unhealthy = graph_.SolveAndCheck(config_.solver, &summary);
+  report.solve_time_s = SecondsSince(solve_start);
+  report.iterations = std::max(0, static_cast<int>(summary.iterations.size()) - 1);
+  report.initial_cost = summary.initial_cost;
+  report.final_cost = summary.final_cost;
+  if (!unhealthy.empty()) {
+    graph_.Restore(before);
+    graph_.RemoveNewestKeyframe();
+    ++graph_.counters().keyframes_rejected;
+    report.rejection_reason = unhealthy;
+    return report;
+  }
+  report.accepted = true;
+  graph_.ReintegrateImu();
+
+  if (static_cast<int>(graph_.NumKeyframes()) > config_.window.size) {
+    const auto marginalization_start = std::chrono::steady_clock::now();
+    report.marginalized = graph_.RemoveOldestKeyframe(config_.window.marginalization,
+                                                      config_.window.first_estimate_jacobians);
+    report.marginalization_time_s = SecondsSince(marginalization_start);
+  }
+  return report;
+}
+
+}  // namespace perch::backend

@@ -1,0 +1,81 @@
+#pragma once
+// Sliding-window smoother: each keyframe is added with its measurements, the window is
+// optimized, and when it holds more than window.size keyframes the oldest is marginalized
+// into a prior with the landmarks it anchors (backend/keyframe_graph.h), so memory and
+// time per update stay bounded over any flight length.
+//
+// Marginalization and first-estimate Jacobians (window.first_estimate_jacobians): the
+// states the new prior touches get their linearization point frozen at that moment, and
+// every factor on them takes its Jacobians there (backend/fej_cost_function.h); the prior
+// itself is anchored at the frozen values. The Hessian of the window then keeps the four
+// unobservable directions of VIO (x, y, z, yaw) in its null space
+// (tests/backend/marginalization_null_space_test.cc).
+//
+// Health: after each solve the window is checked (usable solver result, finite states,
+// |b_g| and |b_a| within the health limits). An unhealthy solve never reaches the outputs:
+// the states are restored to their values before the solve and the newest keyframe is
+// dropped with everything it brought; UpdateReport says why and HealthCounters count it.
+// The next keyframe then has no IMU link (its segment starts at the dropped keyframe)
+// and gets velocity and bias priors instead.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "backend/backend_config.h"
+#include "backend/keyframe_graph.h"
+#include "backend/keyframe_input.h"
+#include "backend/states.h"
+#include "core/calibration.h"
+
+namespace perch::backend {
+
+struct UpdateReport {
+  bool accepted = false;
+  std::string rejection_reason;  // why the keyframe was dropped (empty when accepted)
+  int iterations = 0;            // solver iterations (successful and unsuccessful steps)
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
+  double solve_time_s = 0.0;
+  double marginalization_time_s = 0.0;
+  // The keyframe that left the window in this update, with its final estimate.
+  std::optional<KeyframeState> marginalized;
+};
+
+class SlidingWindowSmoother {
+ public:
+  // Throws core::InputError for unusable camera calibrations.
+  SlidingWindowSmoother(const BackendConfig& config, const core::StereoRigCalibration& rig);
+
+  // The first keyframe's state (from backend/initialization.h); its t_ns is ignored. Call
+  // before the first AddKeyframe; without it the first keyframe starts at the pose guess
+  // (or identity) at rest with zero biases.
+  void SetInitialState(const KeyframeState& state) { initial_state_ = state; }
+
+  UpdateReport AddKeyframe(const KeyframeInput& input);
+
+  std::vector<KeyframeState> WindowKeyframes() const { return graph_.Keyframes(); }
+  // The newest keyframe; the window must not be empty.
+  const KeyframeState& Latest() const { return graph_.Newest(); }
+  bool empty() const { return graph_.NumKeyframes() == 0; }
+  std::vector<LandmarkState> Landmarks() const { return graph_.Landmarks(); }
+  // Marginal covariance of a window keyframe's pose, pose tangent [dp, dtheta] (see
+  // KeyframeGraph::PoseCovariance).
+  std::optional<core::Matrix6d> PoseCovariance(int64_t t_ns) { return graph_.PoseCovariance(t_ns); }
+
+  const HealthCounters& counters() const { return graph_.counters(); }
+  FactorCounts factor_counts() const { return graph_.graph().Counts(); }
+  void SetSourceEnabled(FactorSource source, bool enabled) {
+    graph_.SetSourceEnabled(source, enabled);
+  }
+
+  // The graph behind the window, for diagnostics and tests.
+  KeyframeGraph& graph() { return graph_; }
+
+ private:
+  BackendConfig config_;
+  KeyframeGraph graph_;
+  std::optional<KeyframeState> initial_state_;
+};
+
+}  // namespace perch::backend
