@@ -32,7 +32,7 @@ struct FeatureObservation {
   // Pixel in the camera the backend's rig calibration describes (the visual frontend
   // emits rectified pixels, with the rectified rig).
   Eigen::Vector2d uv_px = Eigen::Vector2d::Zero();
-  double sigma_px = 1.0;                            // isotropic pixel noise
+  double sigma_px = 1.0;  // isotropic pixel noise
 };
 
 // All observations made at one keyframe.
