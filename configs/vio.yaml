@@ -1,68 +1,82 @@
 # Visual-inertial sliding window: stereo reprojection + IMU preintegration factors,
-# marginalization with first-estimate Jacobians. Keys and bounds: backend/backend_config.h.
-factors:
-  visual:
-    enabled: true
-    pixel_sigma_scale: 1.0
-    min_observing_keyframes: 2
-    loss:
-      type: huber
-      threshold_sigmas: 2.0
-  imu:
-    enabled: true
-    preintegration:
-      gravity_m_s2: 9.81
-      reintegration_gyro_bias_rad_s: 0.01
-      reintegration_accel_bias_m_s2: 0.1
-    loss:
-      type: none
-  icp:
-    enabled: false
-    information_scale: 1.0
-    loss:
-      type: cauchy
-      threshold_sigmas: 3.0
-  priors:
-    enabled: true
-    pose: true
-    velocity: true
-    biases: true
-    position_sigma_m: 0.01
-    roll_pitch_sigma_rad: 0.02
-    yaw_sigma_rad: 0.01
-    velocity_sigma_m_s: 0.5
-    gyro_bias_sigma_rad_s: 0.01
-    accel_bias_sigma_m_s2: 0.2
-window:
-  size: 10
-  marginalization: true
-  first_estimate_jacobians: true
-solver:
-  type: dense_schur
-  max_iterations: 8
-  num_threads: 1
-  function_tolerance: 1.0e-6
-  deterministic: true
-batch:
-  enabled: false
+# marginalization with first-estimate Jacobians.
+# Pipeline config of `perch run`: run (tools/pipeline_config.h), frontend
+# (frontend/visual/visual_frontend_config.h) and backend (backend/backend_config.h)
+# sections; keys left out keep their defaults, and the run folder's config.yaml lists
+# every key with the value used.
+run:
+  gyro_rotation_prior: true
+frontend:
+  keyframe:
+    # The frontend reprojects at most 250 map points per frame (one per grid cell), most
+    # of them from older keyframes, so the newest keyframe's share of them is a poor
+    # overlap measure; translation over depth and parallax decide instead.
+    min_tracked_fraction: 0.3
+backend:
+  factors:
+    visual:
+      enabled: true
+      pixel_sigma_scale: 1.0
+      min_observing_keyframes: 2
+      loss:
+        type: huber
+        threshold_sigmas: 2.0
+    imu:
+      enabled: true
+      preintegration:
+        gravity_m_s2: 9.81
+        reintegration_gyro_bias_rad_s: 0.01
+        reintegration_accel_bias_m_s2: 0.1
+      loss:
+        type: none
+    icp:
+      enabled: false
+      information_scale: 1.0
+      loss:
+        type: cauchy
+        threshold_sigmas: 3.0
+    priors:
+      enabled: true
+      pose: true
+      velocity: true
+      biases: true
+      position_sigma_m: 0.01
+      roll_pitch_sigma_rad: 0.02
+      yaw_sigma_rad: 0.01
+      velocity_sigma_m_s: 0.5
+      gyro_bias_sigma_rad_s: 0.01
+      accel_bias_sigma_m_s2: 0.2
+  window:
+    size: 10
+    marginalization: true
+    first_estimate_jacobians: true
   solver:
-    type: sparse_schur
-    max_iterations: 30
+    type: dense_schur
+    max_iterations: 8
     num_threads: 1
-    function_tolerance: 1.0e-5
+    function_tolerance: 1.0e-6
     deterministic: true
-health:
-  max_gyro_bias_rad_s: 0.5
-  max_accel_bias_m_s2: 3.0
-  max_speed_m_s: 50.0
-initialization:
-  static_start:
-    window_s: 1.0
-    max_accel_std_m_s2: 0.3
-    max_gyro_std_rad_s: 0.05
-    max_gravity_error_m_s2: 0.5
-  moving_start:
-    min_keyframes: 5
-    estimate_scale: false
-    min_accel_excitation_m_s2: 0.2
-    max_gravity_error_m_s2: 1.0
+  batch:
+    enabled: false
+    solver:
+      type: sparse_schur
+      max_iterations: 30
+      num_threads: 1
+      function_tolerance: 1.0e-5
+      deterministic: true
+  health:
+    max_gyro_bias_rad_s: 0.5
+    max_accel_bias_m_s2: 3.0
+    max_speed_m_s: 50.0
+  initialization:
+    static_start:
+      window_s: 1.0
+      # Spinning rotors shake the IMU: about 1.1 m/s^2 std on EuRoC's still start.
+      max_accel_std_m_s2: 1.5
+      max_gyro_std_rad_s: 0.2  # and about 0.085 rad/s on the gyro
+      max_gravity_error_m_s2: 0.5
+    moving_start:
+      min_keyframes: 5
+      estimate_scale: false
+      min_accel_excitation_m_s2: 0.2
+      max_gravity_error_m_s2: 1.0

@@ -1,38 +1,51 @@
 # Visual-only window followed by batch smoothing of the whole flight (batch.enabled);
-# otherwise as vo.yaml. Keys and bounds: backend/backend_config.h.
-factors:
-  visual:
-    enabled: true
-    pixel_sigma_scale: 1.0
-    min_observing_keyframes: 2
-    loss:
-      type: huber
-      threshold_sigmas: 2.0
-  imu:
-    enabled: false
-  icp:
-    enabled: false
-  priors:
-    enabled: true
-    pose: true
-    position_sigma_m: 0.01
-    roll_pitch_sigma_rad: 0.01
-    yaw_sigma_rad: 0.01
-window:
-  size: 10
-  marginalization: true
-  first_estimate_jacobians: true
-solver:
-  type: dense_schur
-  max_iterations: 8
-  num_threads: 1
-  function_tolerance: 1.0e-6
-  deterministic: true
-batch:
-  enabled: true
+# otherwise as vo.yaml.
+# Pipeline config of `perch run`: run (tools/pipeline_config.h), frontend
+# (frontend/visual/visual_frontend_config.h) and backend (backend/backend_config.h)
+# sections; keys left out keep their defaults, and the run folder's config.yaml lists
+# every key with the value used.
+run:
+  gyro_rotation_prior: false
+frontend:
+  keyframe:
+    # The frontend reprojects at most 250 map points per frame (one per grid cell), most
+    # of them from older keyframes, so the newest keyframe's share of them is a poor
+    # overlap measure; translation over depth and parallax decide instead.
+    min_tracked_fraction: 0.3
+backend:
+  factors:
+    visual:
+      enabled: true
+      pixel_sigma_scale: 1.0
+      min_observing_keyframes: 2
+      loss:
+        type: huber
+        threshold_sigmas: 2.0
+    imu:
+      enabled: false
+    icp:
+      enabled: false
+    priors:
+      enabled: true
+      pose: true
+      position_sigma_m: 0.01
+      roll_pitch_sigma_rad: 0.01
+      yaw_sigma_rad: 0.01
+  window:
+    size: 10
+    marginalization: true
+    first_estimate_jacobians: true
   solver:
-    type: sparse_schur
-    max_iterations: 30
+    type: dense_schur
+    max_iterations: 8
     num_threads: 1
-    function_tolerance: 1.0e-5
+    function_tolerance: 1.0e-6
     deterministic: true
+  batch:
+    enabled: true
+    solver:
+      type: sparse_schur
+      max_iterations: 30
+      num_threads: 1
+      function_tolerance: 1.0e-5
+      deterministic: true

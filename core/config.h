@@ -190,6 +190,22 @@ Config LoadConfigFile(const std::filesystem::path& path) {
   return config;
 }
 
+// Loads only the section `key` of a file (e.g. `backend` of a pipeline config), for code
+// that knows one section; unknown keys inside the section are errors, its siblings are not
+// read. An absent section leaves the defaults.
+template <class Config>
+Config LoadConfigSection(const std::filesystem::path& path, const char* key) {
+  Config config;
+  ConfigReader reader(ReadTextFile(path), path.string());
+  reader(key, config);
+  try {
+    ValidateSection(key, config);
+  } catch (const ConfigValueError& e) {
+    reader.ThrowValidationError(e);
+  }
+  return config;
+}
+
 template <class Config>
 std::string ConfigToYaml(const Config& config) {
   ConfigWriter writer;

@@ -158,6 +158,8 @@ const char* AlignmentModeName(AlignmentMode mode) {
       return "sim3";
     case AlignmentMode::kPositionYaw:
       return "posyaw";
+    case AlignmentMode::kOrigin:
+      return "origin";
   }
   return "unknown";
 }
@@ -167,6 +169,17 @@ AlignmentResult EstimateAlignment(const MatchedTrajectories& matched,
   AlignmentResult result;
   result.mode = options.mode;
   if (options.mode == AlignmentMode::kNone) return result;
+  if (options.mode == AlignmentMode::kOrigin) {
+    if (matched.estimate.empty() || matched.ground_truth.empty()) {
+      throw DegenerateInputError("cannot align (origin): no matched poses");
+    }
+    const SE3d T_gt_est =
+        matched.ground_truth.front().T_world_body * matched.estimate.front().T_world_body.inverse();
+    result.R_gt_est = T_gt_est.quaternion().toRotationMatrix();
+    result.t_gt_est = T_gt_est.translation();
+    result.num_pairs = 1;
+    return result;
+  }
   const size_t available = std::min(matched.ground_truth.size(), matched.estimate.size());
   const size_t n =
       options.align_first_n == 0 ? available : std::min(options.align_first_n, available);

@@ -7,6 +7,10 @@
 //   kPositionYaw    4-DoF (x, y, z, yaw about +z): the yaw from the 2D cross-covariance
 //                   of the centred xy positions, the translation from the centroids. This
 //                   is what VIO can be aligned by: roll and pitch are observable.
+//   kOrigin         the first matched estimate pose onto the first ground-truth pose
+//                   (evo's --align_origin): the only defined alignment of a trajectory
+//                   without spread (a vehicle standing still), where Umeyama's rotation
+//                   is fitted to noise.
 // Undefined alignments (too few pairs, no spread) throw DegenerateInputError, never NaN.
 
 #include <Eigen/Core>
@@ -34,9 +38,9 @@ MatchedTrajectories AssociateByTime(const Trajectory& ground_truth, const Trajec
 // Pairs poses with the same row number (t_ns of KITTI files), for files without time.
 MatchedTrajectories AssociateByIndex(const Trajectory& ground_truth, const Trajectory& estimate);
 
-enum class AlignmentMode { kNone, kSE3, kSim3, kPositionYaw };
+enum class AlignmentMode { kNone, kSE3, kSim3, kPositionYaw, kOrigin };
 
-// "none", "se3", "sim3", "posyaw".
+// "none", "se3", "sim3", "posyaw", "origin".
 const char* AlignmentModeName(AlignmentMode mode);
 
 struct AlignmentOptions {

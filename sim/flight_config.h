@@ -63,7 +63,7 @@ struct FlightConfig {
   double descent_altitude = 4.0;
   double speed = 2.5;
   double vertical_speed = 1.0;
-  double initial_hover_s = 2.0;
+  double initial_hover_s = 3.0;
   double final_hover_s = 3.0;
   double knot_spacing_s = 1.0;
   SurveyPattern pattern = SurveyPattern::kLawnmower;

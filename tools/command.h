@@ -27,5 +27,6 @@ int RunCommand(const CommandRunner& run, std::ostream& err);
 void AddInfoCommand(CLI::App& app, CommandRunner* run);
 void AddEvalCommand(CLI::App& app, CommandRunner* run);
 void AddSimulateCommand(CLI::App& app, CommandRunner* run);
+void AddRunCommand(CLI::App& app, CommandRunner* run);
 
 }  // namespace perch::tools

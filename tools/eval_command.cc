@@ -25,6 +25,7 @@
 #include "core/trajectory_io.h"
 #include "core/trajectory_metrics.h"
 #include "tools/command.h"
+#include "tools/eval_command.h"
 #include "tools/text_table.h"
 #include "tools/trajectory_plot.h"
 
@@ -37,24 +38,6 @@ using core::TrajectoryFormat;
 using Json = nlohmann::json;
 
 constexpr size_t kDriftStepFrames = 10;  // KITTI devkit
-
-struct EvalOptions {
-  std::string gt_path;
-  std::vector<std::string> est_paths;
-  std::vector<std::string> labels;
-  TrajectoryFormat format = TrajectoryFormat::kAuto;
-  TrajectoryFormat gt_format = TrajectoryFormat::kAuto;
-  AlignmentMode align = AlignmentMode::kSE3;
-  size_t align_first_n = 0;
-  double max_dt_s = 0.01;
-  double offset_s = 0.0;
-  core::RpeOptions rpe;
-  std::vector<double> drift_lengths_m;
-  std::string json_path;
-  std::string plot_path;
-  bool strict = false;
-  double max_rejected_fraction = 0.05;
-};
 
 struct EstimateResult {
   std::string label;
@@ -375,26 +358,6 @@ TrajectoryPlot MakePlot(const core::LoadedTrajectory& gt,
   return plot;
 }
 
-int RunEval(const EvalOptions& options) {
-  const core::LoadedTrajectory gt = core::ReadTrajectory(
-      options.gt_path, {options.gt_format, options.max_rejected_fraction, options.strict});
-  const std::vector<EstimateResult> results = EvaluateAll(gt, options);
-
-  std::ostringstream out;
-  out << "ground truth: " << options.gt_path << " (" << InputSummary(gt) << ")\n";
-  PrintRejects(out, gt.rejects);
-  for (const EstimateResult& r : results) PrintEstimate(out, r, options);
-  if (results.size() > 1) PrintComparison(out, results);
-  std::cout << out.str() << std::flush;
-
-  if (!options.json_path.empty()) {
-    core::WriteFileAtomic(options.json_path, ReportJson(gt, results, options).dump(2) + "\n");
-  }
-  if (!options.plot_path.empty())
-    WriteTrajectoryPlot(MakePlot(gt, results, options), options.plot_path);
-  return kExitOk;
-}
-
 void CheckOptions(const EvalOptions& options) {
   if (!options.labels.empty() && options.labels.size() != options.est_paths.size()) {
     throw CLI::ValidationError("--label", "got " + std::to_string(options.labels.size()) +
@@ -417,6 +380,25 @@ void CheckOptions(const EvalOptions& options) {
 
 }  // namespace
 
+nlohmann::json EvaluateAndReport(const EvalOptions& options, std::ostream& out) {
+  const core::LoadedTrajectory gt = core::ReadTrajectory(
+      options.gt_path, {options.gt_format, options.max_rejected_fraction, options.strict});
+  const std::vector<EstimateResult> results = EvaluateAll(gt, options);
+
+  std::ostringstream text;
+  text << "ground truth: " << options.gt_path << " (" << InputSummary(gt) << ")\n";
+  PrintRejects(text, gt.rejects);
+  for (const EstimateResult& r : results) PrintEstimate(text, r, options);
+  if (results.size() > 1) PrintComparison(text, results);
+  out << text.str() << std::flush;
+
+  Json report = ReportJson(gt, results, options);
+  if (!options.json_path.empty()) core::WriteFileAtomic(options.json_path, report.dump(2) + "\n");
+  if (!options.plot_path.empty())
+    WriteTrajectoryPlot(MakePlot(gt, results, options), options.plot_path);
+  return report;
+}
+
 void AddEvalCommand(CLI::App& app, CommandRunner* run) {
   auto options = std::make_shared<EvalOptions>();
   const std::map<std::string, TrajectoryFormat> formats = {{"auto", TrajectoryFormat::kAuto},
@@ -426,7 +408,8 @@ void AddEvalCommand(CLI::App& app, CommandRunner* run) {
   const std::map<std::string, AlignmentMode> modes = {{"none", AlignmentMode::kNone},
                                                       {"se3", AlignmentMode::kSE3},
                                                       {"sim3", AlignmentMode::kSim3},
-                                                      {"posyaw", AlignmentMode::kPositionYaw}};
+                                                      {"posyaw", AlignmentMode::kPositionYaw},
+                                                      {"origin", AlignmentMode::kOrigin}};
   const std::map<std::string, DeltaUnit> units = {{"frames", DeltaUnit::kFrames},
                                                   {"seconds", DeltaUnit::kSeconds},
                                                   {"meters", DeltaUnit::kMeters}};
@@ -446,9 +429,10 @@ void AddEvalCommand(CLI::App& app, CommandRunner* run) {
       ->type_name("auto|tum|euroc|kitti")
       ->default_str("auto");
   eval->add_option("--align", options->align,
-                   "alignment before ATE: none, se3, sim3 (monocular), posyaw (4-DoF, VIO)")
+                   "alignment before ATE: none, se3, sim3 (monocular), posyaw (4-DoF, VIO), origin "
+                   "(first pose onto first pose)")
       ->transform(CLI::CheckedTransformer(modes, CLI::ignore_case).description(""))
-      ->type_name("none|se3|sim3|posyaw")
+      ->type_name("none|se3|sim3|posyaw|origin")
       ->default_str("se3");
   eval->add_option("--align-first", options->align_first_n,
                    "align with the first N matched poses only (0: all)")
@@ -480,7 +464,10 @@ void AddEvalCommand(CLI::App& app, CommandRunner* run) {
       ->capture_default_str();
   eval->callback([options, run] {
     CheckOptions(*options);
-    *run = [options] { return RunEval(*options); };
+    *run = [options] {
+      EvaluateAndReport(*options, std::cout);
+      return kExitOk;
+    };
   });
 }
 

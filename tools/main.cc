@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   AddInfoCommand(app, &run);
   AddEvalCommand(app, &run);
   AddSimulateCommand(app, &run);
+  AddRunCommand(app, &run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

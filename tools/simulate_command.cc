@@ -3,8 +3,6 @@
 // read. The config and the command-line overrides are checked before anything is written;
 // a non-empty DIR is refused unless --force.
 
-#include <unistd.h>
-
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -20,6 +18,7 @@
 #include "sim/simulation.h"
 #include "sim/trajectory.h"
 #include "tools/command.h"
+#include "tools/progress.h"
 
 namespace perch::tools {
 namespace {
@@ -40,43 +39,6 @@ struct SimulateOptions {
 double SecondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
-
-// A bar redrawn in place on a terminal; elsewhere (logs, CI) a line every 10 %.
-class ProgressReporter {
- public:
-  explicit ProgressReporter(bool enabled)
-      : enabled_(enabled), terminal_(isatty(STDERR_FILENO) == 1), start_(Clock::now()) {}
-
-  void operator()(size_t done, size_t total) {
-    if (!enabled_ || total == 0) return;
-    const double elapsed = SecondsSince(start_);
-    const double rate = elapsed > 0.0 ? static_cast<double>(done) / elapsed : 0.0;
-    const double eta = rate > 0.0 ? static_cast<double>(total - done) / rate : 0.0;
-    if (terminal_) {
-      if (done < total && elapsed - last_draw_s_ < 0.1) return;
-      last_draw_s_ = elapsed;
-      constexpr int kWidth = 30;
-      const int filled = static_cast<int>(kWidth * done / total);
-      std::fprintf(stderr, "\rrendering [%s%s] %zu/%zu frames, %.1f frames/s, %.0f s left ",
-                   std::string(filled, '#').c_str(), std::string(kWidth - filled, '.').c_str(),
-                   done, total, rate, eta);
-      if (done == total) std::fprintf(stderr, "\n");
-      return;
-    }
-    const size_t tenth = done * 10 / total;
-    if (tenth == last_tenth_) return;
-    last_tenth_ = tenth;
-    std::fprintf(stderr, "rendered %zu/%zu frames (%zu%%), %.1f frames/s\n", done, total,
-                 tenth * 10, rate);
-  }
-
- private:
-  bool enabled_;
-  bool terminal_;
-  Clock::time_point start_;
-  double last_draw_s_ = -1.0;
-  size_t last_tenth_ = 0;
-};
 
 sim::SimulationConfig LoadConfig(const SimulateOptions& options) {
   sim::SimulationConfig config;
@@ -125,7 +87,7 @@ int RunSimulate(const SimulateOptions& options) {
     std::fprintf(stderr, "simulating a %.1f s flight: building the scene, IMU and ground truth\n",
                  config.flight.duration_s);
   }
-  ProgressReporter progress(!options.quiet);
+  ProgressReporter progress(!options.quiet, "rendering", "rendered", "frames");
   const sim::SimulationSummary summary = sim::RunSimulation(
       config, out_dir, [&](size_t done, size_t total) { progress(done, total); });
   std::printf(

@@ -15,7 +15,7 @@ flight:
   descent_altitude: 4.0
   speed: 2.5
   vertical_speed: 1.0
-  initial_hover_s: 2.0
+  initial_hover_s: 3.0      # the B-spline leaves rest ~2 s before the hover ends; static init needs 1 s
   final_hover_s: 3.0
   knot_spacing_s: 1.0
   pattern: lawnmower

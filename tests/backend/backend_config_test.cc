@@ -14,7 +14,7 @@ namespace perch::backend {
 namespace {
 
 BackendConfig LoadShipped(const std::string& name) {
-  return core::LoadConfigFile<BackendConfig>(test::SourceDir() / "configs" / name);
+  return core::LoadConfigSection<BackendConfig>(test::SourceDir() / "configs" / name, "backend");
 }
 
 std::string LoadError(const std::string& yaml) {

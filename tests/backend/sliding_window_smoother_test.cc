@@ -99,7 +99,7 @@ TEST(SlidingWindowSmootherTest, ShippedPipelinesRun) {
   const test::SyntheticVio flight = MakeFlight(2, 1.5);
   for (const char* name : {"vo.yaml", "vio.yaml", "imu_only.yaml"}) {
     const BackendConfig config =
-        core::LoadConfigFile<BackendConfig>(test::SourceDir() / "configs" / name);
+        core::LoadConfigSection<BackendConfig>(test::SourceDir() / "configs" / name, "backend");
     WindowRun window = RunWindow(flight, config, 0);
     const FactorCounts counts = window.smoother->factor_counts();
     EXPECT_EQ(counts[FactorSource::kImu] > 0, config.factors.imu.enabled) << name;

@@ -148,6 +148,23 @@ TEST(ConfigTest, LoadConfigFileReportsMissingFile) {
   EXPECT_EQ(LoadConfigFile<WindowConfig>(dir / "c.yaml").window_size, 3);
 }
 
+TEST(ConfigTest, LoadConfigSectionReadsOneSectionOnly) {
+  const auto dir = test::MakeTempDir();
+  std::ofstream(dir / "p.yaml") << "other: {anything: 1}\nsolver:\n  max_iterations: 4\n";
+  EXPECT_EQ(LoadConfigSection<SolverConfig>(dir / "p.yaml", "solver").max_iterations, 4);
+  std::ofstream(dir / "typo.yaml") << "solver:\n  max_iteration: 4\n";
+  EXPECT_THROW(LoadConfigSection<SolverConfig>(dir / "typo.yaml", "solver"), ConfigError);
+  std::ofstream(dir / "bad.yaml") << "solver:\n  max_iterations: 0\n";
+  try {
+    LoadConfigSection<SolverConfig>(dir / "bad.yaml", "solver");
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.yaml:2:19: solver.max_iterations: must be positive"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(ConfigTest, EditDistance) {
   EXPECT_EQ(EditDistance("kitten", "sitting"), 3u);
   EXPECT_EQ(EditDistance("", "abc"), 3u);

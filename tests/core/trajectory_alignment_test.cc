@@ -157,6 +157,27 @@ TEST(EstimateAlignmentTest, PositionYawRecoversYawAndTranslationAndNeverFitsRoll
   EXPECT_LT((EstimateAlignment(matched, {AlignmentMode::kSE3, 0}).R_gt_est - tilted).norm(), 1e-12);
 }
 
+TEST(EstimateAlignmentTest, OriginAlignsTheFirstPoseExactly) {
+  MatchedTrajectories matched;
+  matched.estimate = MakeFlight(20, 4);
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  matched.ground_truth = Transform(matched.estimate, 1.0, R, kTranslation);
+  // Only the first pose counts: moving the others does not change the alignment.
+  for (size_t k = 1; k < matched.estimate.size(); ++k) {
+    matched.estimate[k].T_world_body = SE3d(Eigen::Matrix3d::Identity(), Eigen::Vector3d(k, 0, 0));
+  }
+  const AlignmentResult result = EstimateAlignment(matched, {AlignmentMode::kOrigin, 0});
+  EXPECT_LT((result.R_gt_est - R).norm(), 1e-12);
+  EXPECT_LT((result.t_gt_est - kTranslation).norm(), 1e-12);
+  const Trajectory aligned = ApplyAlignment(result, {matched.estimate.front()});
+  EXPECT_LT((aligned.front().T_world_body.translation() -
+             matched.ground_truth.front().T_world_body.translation())
+                .norm(),
+            1e-12);
+  EXPECT_EQ(result.num_pairs, 1u);
+}
+
 TEST(EstimateAlignmentTest, AlignFirstNUsesOnlyTheFirstPairs) {
   MatchedTrajectories matched;
   matched.estimate = MakeFlight(100, 5);

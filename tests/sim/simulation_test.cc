@@ -223,7 +223,7 @@ TEST(SimulationTest, DepthIsTheDisparityOfTheGround) {
 
 TEST(SimulationTest, PresetsLoadAndPlanTheirDurations) {
   for (const auto& [name, duration_s] : std::vector<std::pair<std::string, double>>{
-           {"short", 10.0}, {"survey", 90.0}, {"long", 300.0}}) {
+           {"short", 12.0}, {"survey", 90.0}, {"long", 300.0}}) {
     const auto config = core::LoadConfigFile<SimulationConfig>(test::SourceDir() / "configs" /
                                                                "sim" / (name + ".yaml"));
     EXPECT_DOUBLE_EQ(config.flight.duration_s, duration_s) << name;

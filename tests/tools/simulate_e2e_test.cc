@@ -8,29 +8,13 @@
 #include "core/error.h"
 #include "sim/flight_config.h"
 #include "tests/support/test_data.h"
-#include "tools/command.h"
+#include "tests/tools/run_support.h"
 
 namespace perch::tools {
 namespace {
 
-// Parses `perch simulate ARGS...` and runs it; exceptions propagate (main maps them to
-// exit codes).
 int RunSimulate(const std::vector<std::string>& args) {
-  CLI::App app;
-  CommandRunner run;
-  AddSimulateCommand(app, &run);
-  std::vector<const char*> argv = {"perch", "simulate"};
-  for (const std::string& arg : args) argv.push_back(arg.c_str());
-  app.parse(static_cast<int>(argv.size()), argv.data());
-  ::testing::internal::CaptureStdout();
-  try {
-    const int code = run();
-    ::testing::internal::GetCapturedStdout();
-    return code;
-  } catch (...) {
-    ::testing::internal::GetCapturedStdout();
-    throw;
-  }
+  return test::RunPerch(AddSimulateCommand, "simulate", args);
 }
 
 // A 1 s flight over a 12 x 12 m scene with 64 x 40 images.

@@ -1,0 +1,102 @@
+// `perch run` end to end on the short simulated flight (configs/sim/short.yaml: 3 s hover,
+// then a 16 m lane and a turn at 8 m; 241 frames), with the shipped vo and vio pipelines.
+// One test simulates once and runs both (each test is its own process under ctest).
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "core/error.h"
+#include "tests/support/test_data.h"
+#include "tests/tools/run_support.h"
+
+namespace perch::tools {
+namespace {
+
+namespace fs = std::filesystem;
+
+nlohmann::json RunPipeline(const fs::path& flight, const std::string& pipeline,
+                           const fs::path& out) {
+  EXPECT_EQ(test::RunPerch(AddRunCommand, "run",
+                           {"--dataset", flight.string(), "--config",
+                            (test::SourceDir() / "configs" / (pipeline + ".yaml")).string(),
+                            "--out", out.string(), "--quiet"}),
+            kExitOk);
+  for (const char* name : {"trajectory_frames.tum", "trajectory_keyframes.tum", "frames.csv",
+                           "config.yaml", "report.md", "eval.json", "eval.png"}) {
+    EXPECT_TRUE(fs::exists(out / name)) << pipeline << ": " << name;
+  }
+  return test::ReadJson(out / "report.json");
+}
+
+void ExpectTrackedThroughout(const nlohmann::json& report) {
+  const nlohmann::json& counters = report["counters"];
+  EXPECT_EQ(counters["frames"], 241);
+  EXPECT_EQ(counters["tracking_status"].value("tracking", 0) +
+                counters["tracking_status"].value("initialized", 0),
+            241)
+      << counters.dump();
+  EXPECT_TRUE(counters["backend_rejections"].empty()) << counters.dump();
+}
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+TEST(RunE2eTest, VoAndVioTrackTheShortFlightWithinCentimetres) {
+  const fs::path dir = test::MakeTempDir();
+  const fs::path flight = dir / "flight";
+  ASSERT_EQ(
+      test::RunPerch(AddSimulateCommand, "simulate",
+                     {"--config", (test::SourceDir() / "configs" / "sim" / "short.yaml").string(),
+                      "--out", flight.string(), "--quiet"}),
+      kExitOk);
+
+  // About 20 m flown: 0.5 % is 10 cm; measured 0.7 cm (keyframes) and 1.7 cm (frames).
+  const nlohmann::json vio = RunPipeline(flight, "vio", dir / "vio");
+  ExpectTrackedThroughout(vio);
+  EXPECT_EQ(vio["counters"]["keyframes_without_imu_segment"], 0);
+  const nlohmann::json& vio_metrics = vio["metrics"];
+  EXPECT_LT(vio_metrics["keyframes"]["ate_translation_rmse_m"].get<double>(), 0.03)
+      << vio_metrics.dump();
+  EXPECT_LT(vio_metrics["frames"]["ate_translation_rmse_m"].get<double>(), 0.05);
+  EXPECT_LT(vio_metrics["keyframes"]["ate_rotation_rmse_deg"].get<double>(), 0.5);
+
+  // Measured 0.5 cm.
+  const nlohmann::json vo = RunPipeline(flight, "vo", dir / "vo");
+  ExpectTrackedThroughout(vo);
+  EXPECT_LT(vo["metrics"]["keyframes"]["ate_translation_rmse_m"].get<double>(), 0.03)
+      << vo["metrics"].dump();
+
+  // Deterministic: the same run again writes the same trajectories.
+  RunPipeline(flight, "vo", dir / "vo_again");
+  EXPECT_EQ(ReadText(dir / "vo" / "trajectory_keyframes.tum"),
+            ReadText(dir / "vo_again" / "trajectory_keyframes.tum"));
+  EXPECT_EQ(ReadText(dir / "vo" / "trajectory_frames.tum"),
+            ReadText(dir / "vo_again" / "trajectory_frames.tum"));
+}
+
+TEST(RunE2eTest, BadConfigFailsBeforeAnyOutput) {
+  const fs::path dir = test::MakeTempDir();
+  const fs::path config = dir / "bad.yaml";
+  std::ofstream(config) << "backend:\n  window:\n    sise: 10\n";
+  const fs::path out = dir / "run";
+  try {
+    test::RunPerch(AddRunCommand, "run",
+                   {"--dataset", (dir / "no_dataset").string(), "--config", config.string(),
+                    "--out", out.string(), "--quiet"});
+    FAIL() << "no error";
+  } catch (const core::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "bad.yaml:3:5: backend.window.sise: unknown key (did you mean 'size'?)"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
+}  // namespace perch::tools

@@ -1,0 +1,207 @@
+#include "tools/pipeline.h"
+
+#include <algorithm>
+#include <chrono>
+#include <string>
+#include <utility>
+
+#include "backend/initialization.h"
+#include "core/error.h"
+#include "core/imu_segment.h"
+#include "core/lie.h"
+#include "core/stereo_rectifier.h"
+#include "core/time.h"
+
+namespace perch::tools {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+// The rig the backend models observations with: the frontend's rectified cameras.
+core::StereoRigCalibration RectifiedRig(const core::StereoRigCalibration& rig) {
+  const core::StereoRectifier rectifier(rig);
+  core::StereoRigCalibration rectified = rig;
+  rectified.left = rectifier.rectified_left();
+  rectified.right = rectifier.rectified_right();
+  return rectified;
+}
+
+frontend::BackendUpdate MakeUpdate(const backend::SlidingWindowSmoother& window) {
+  frontend::BackendUpdate update;
+  for (const backend::KeyframeState& k : window.WindowKeyframes()) {
+    update.T_world_body_by_t_ns[k.t_ns] = k.T_world_body();
+  }
+  for (const backend::LandmarkState& l : window.Landmarks()) {
+    update.p_world_by_landmark_id[l.id] = l.position();
+  }
+  return update;
+}
+
+}  // namespace
+
+Pipeline::Pipeline(const PipelineConfig& config, const core::StereoRigCalibration& rig,
+                   std::vector<core::ImuSample> imu, int64_t first_frame_t_ns)
+    : config_(config),
+      rig_(rig),
+      imu_(std::move(imu)),
+      frontend_(config.frontend, rig),
+      window_(config.backend, RectifiedRig(rig)) {
+  if (config_.uses_imu() && imu_.size() < 2) {
+    throw core::DegenerateInputError(
+        "the pipeline uses the IMU (backend.factors.imu.enabled or run.gyro_rotation_prior) "
+        "but the flight has " +
+        std::to_string(imu_.size()) + " IMU samples");
+  }
+  Initialize(first_frame_t_ns);
+}
+
+void Pipeline::Initialize(int64_t first_frame_t_ns) {
+  if (!config_.backend.factors.imu.enabled) return;
+  const backend::StaticInitConfig& static_start = config_.backend.initialization.static_start;
+  const int64_t window_ns = core::SecondsToNs(static_start.window_s);
+  // The window ends at the first frame, or window_s after the first sample if later.
+  const int64_t end_ns = std::max(first_frame_t_ns, imu_.front().t_ns + window_ns);
+  const auto end = std::upper_bound(
+      imu_.begin(), imu_.end(), end_ns,
+      [](int64_t t_ns, const core::ImuSample& sample) { return t_ns < sample.t_ns; });
+  const std::vector<core::ImuSample> samples(imu_.begin(), end);
+  const backend::StaticInitialization init = backend::InitializeStatic(
+      samples, rig_.imu, static_start, config_.backend.factors.imu.preintegration.gravity_m_s2);
+  if (!init.ok) {
+    throw core::DegenerateInputError(
+        "cannot initialize the visual-inertial window from a static start: " + init.reason +
+        " (perch run needs the vehicle still during the first backend.initialization."
+        "static_start.window_s seconds; use a visual-only pipeline otherwise)");
+  }
+  initial_state_ = init.state;
+  window_.SetInitialState(init.state);
+  frontend_.SetInitialPose(init.state.T_world_body());
+}
+
+std::optional<Eigen::Quaterniond> Pipeline::GyroRotation(int64_t t0_ns, int64_t t1_ns) {
+  core::ImuSegment segment;
+  try {
+    segment = core::CutImuSegment(imu_, t0_ns, t1_ns);
+  } catch (const core::DegenerateInputError&) {
+    return std::nullopt;
+  }
+  const Eigen::Vector3d gyro_bias =
+      window_.empty() ? Eigen::Vector3d::Zero() : window_.Latest().gyro_bias_vector();
+  Eigen::Quaterniond q_imu = Eigen::Quaterniond::Identity();
+  for (size_t i = 1; i < segment.samples.size(); ++i) {
+    const core::ImuSample& a = segment.samples[i - 1];
+    const core::ImuSample& b = segment.samples[i];
+    const Eigen::Vector3d omega = 0.5 * (a.gyro + b.gyro) - gyro_bias;
+    q_imu = q_imu * core::ExpSO3(Eigen::Vector3d(omega * core::NsToSeconds(b.t_ns - a.t_ns)));
+  }
+  const Eigen::Quaterniond q_body_imu = rig_.imu.T_body_imu.quaternion();
+  return (q_body_imu * q_imu * q_body_imu.conjugate()).normalized();
+}
+
+void Pipeline::ProcessFrame(int64_t t_ns, const frontend::StereoImages& images) {
+  frontend::FrameInput input;
+  input.t_ns = t_ns;
+  input.stereo = &images;
+  if (config_.run.gyro_rotation_prior && last_frame_t_ns_) {
+    input.gyro_rotation_prior = GyroRotation(*last_frame_t_ns_, t_ns);
+    if (!input.gyro_rotation_prior) ++counters_.frames_without_gyro_prior;
+  }
+  const Clock::time_point start = Clock::now();
+  const frontend::FrameResult result = frontend_.ProcessFrame(input);
+  const double frontend_ms = MsSince(start);
+  timings_.Add("frontend", frontend_ms);
+  const frontend::VisualFrameTimings& t = frontend_.last_timings();
+  timings_.Add("frontend: sparse alignment", t.sparse_alignment_ms);
+  timings_.Add("frontend: feature alignment", t.feature_alignment_ms);
+  timings_.Add("frontend: pose refinement", t.pose_refinement_ms);
+  if (result.is_keyframe) timings_.Add("frontend: keyframe", t.keyframe_ms);
+
+  ++counters_.frames;
+  ++counters_.tracking_status[frontend::TrackingStatusName(result.status)];
+  last_frame_t_ns_ = t_ns;
+  frames_.push_back({t_ns, result.T_world_body});
+  frame_log_.push_back(
+      {t_ns, frontend::TrackingStatusName(result.status),
+       result.is_keyframe ? frontend::KeyframeReasonName(frontend_.last_keyframe_reason()) : "none",
+       result.counters, frontend_ms});
+  if (result.is_keyframe && result.observations) AddKeyframe(result);
+}
+
+void Pipeline::AddKeyframe(const frontend::FrameResult& result) {
+  ++counters_.keyframes;
+  ++counters_.keyframe_reasons[frame_log_.back().keyframe_reason];
+  backend::KeyframeInput input;
+  input.t_ns = result.t_ns;
+  input.observations = *result.observations;
+  input.new_landmarks = result.new_landmarks;
+  input.T_world_body_guess = result.T_world_body;
+  if (config_.backend.factors.imu.enabled && last_keyframe_t_ns_) {
+    try {
+      input.imu = core::CutImuSegment(imu_, *last_keyframe_t_ns_, result.t_ns);
+    } catch (const core::DegenerateInputError&) {
+      ++counters_.keyframes_without_imu_segment;
+    }
+  }
+  const Clock::time_point start = Clock::now();
+  const backend::UpdateReport report = window_.AddKeyframe(input);
+  timings_.Add("backend: window update", 1e3 * report.solve_time_s);
+  if (report.marginalized) {
+    timings_.Add("backend: marginalization", 1e3 * report.marginalization_time_s);
+    RecordEstimate(*report.marginalized);
+  }
+  if (report.accepted) {
+    last_keyframe_t_ns_ = result.t_ns;
+    if (config_.backend.batch.enabled) accepted_inputs_.push_back(std::move(input));
+    frontend_.UpdateFromBackend(MakeUpdate(window_));
+  } else {
+    counters_.backend_rejections.push_back(std::to_string(result.t_ns) + ": " +
+                                           report.rejection_reason);
+  }
+  timings_.Add("backend", MsSince(start));
+}
+
+void Pipeline::RecordEstimate(const backend::KeyframeState& state) {
+  estimates_[state.t_ns] = state;
+}
+
+void Pipeline::Finish() {
+  for (const backend::KeyframeState& k : window_.WindowKeyframes()) RecordEstimate(k);
+  if (config_.backend.batch.enabled) RunBatch();
+  keyframes_.clear();
+  for (const auto& [t_ns, state] : estimates_) keyframes_.push_back({t_ns, state.T_world_body()});
+}
+
+void Pipeline::RunBatch() {
+  const Clock::time_point start = Clock::now();
+  backend::BatchSmoother batch(config_.backend, RectifiedRig(rig_));
+  for (const backend::KeyframeInput& input : accepted_inputs_) {
+    const auto estimate = estimates_.find(input.t_ns);
+    batch.AddKeyframe(input, estimate == estimates_.end()
+                                 ? std::nullopt
+                                 : std::optional<backend::KeyframeState>(estimate->second));
+  }
+  batch_report_ = batch.Optimize();
+  timings_.Add("batch smoothing", MsSince(start));
+  if (!batch_report_->ok) return;  // keep the window's estimates
+
+  // Move each frame by the correction of the keyframe before it.
+  std::map<int64_t, core::SE3d> correction;
+  for (const backend::KeyframeState& k : batch.Keyframes()) {
+    const auto window_estimate = estimates_.find(k.t_ns);
+    if (window_estimate == estimates_.end()) continue;
+    correction[k.t_ns] = k.T_world_body() * window_estimate->second.T_world_body().inverse();
+    estimates_[k.t_ns] = k;
+  }
+  if (correction.empty()) return;
+  for (core::StampedPose& frame : frames_) {
+    auto after = correction.upper_bound(frame.t_ns);
+    const auto& delta = after == correction.begin() ? after->second : std::prev(after)->second;
+    frame.T_world_body = delta * frame.T_world_body;
+  }
+}
+
+}  // namespace perch::tools

@@ -1,0 +1,366 @@
+// `perch run --dataset DIR --config PIPELINE.yaml --out RUN_DIR`: replays a recorded flight
+// (EuRoC layout) through the visual frontend and the sliding-window smoother, optionally
+// batch-smooths it, and writes into RUN_DIR:
+//   trajectory_frames.tum     every frame's pose (the frontend's, as delivered online)
+//   trajectory_keyframes.tum  every keyframe's final estimate
+//   frames.csv                per frame: tracking status, keyframe reason, feature counts,
+//                             alignment residual, frontend time
+//   config.yaml               the effective pipeline config (every key)
+//   report.json, report.md    counters, per-stage timings, real-time factor, metrics
+//   eval.json, eval.png       `perch eval` of both trajectories, when there is ground truth
+//                             (SE(3)-aligned; first pose onto first pose when the ground
+//                             truth moves less than 1 m during the frames or its
+//                             positions are collinear)
+// The config, the dataset and the initialization are checked before anything is written.
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include "core/atomic_file.h"
+#include "core/config.h"
+#include "core/error.h"
+#include "core/euroc_dataset.h"
+#include "core/stereo_image_loader.h"
+#include "core/time.h"
+#include "core/trajectory_io.h"
+#include "tools/command.h"
+#include "tools/eval_command.h"
+#include "tools/pipeline.h"
+#include "tools/pipeline_config.h"
+#include "tools/progress.h"
+#include "tools/text_table.h"
+
+namespace perch::tools {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using Json = nlohmann::json;
+namespace fs = std::filesystem;
+
+struct RunOptions {
+  std::string dataset_dir;
+  std::string config_path;
+  std::string out_dir;
+  size_t max_frames = 0;
+  bool force = false;
+  bool quiet = false;
+  bool strict = false;
+  double max_rejected_fraction = 0.05;
+};
+
+constexpr const char* kOutputs[] = {"trajectory_frames.tum",
+                                    "trajectory_keyframes.tum",
+                                    "config.yaml",
+                                    "report.json",
+                                    "report.md",
+                                    "eval.json",
+                                    "eval.png"};
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+std::string Fixed(double value, int digits) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, value);
+  return buffer;
+}
+
+// Refuses a non-empty folder unless `force`; with it, removes an earlier run's outputs.
+void PrepareOutput(const fs::path& dir, bool force) {
+  std::error_code error;
+  if (fs::exists(dir, error)) {
+    if (!fs::is_directory(dir, error)) {
+      throw core::OutputError(dir.string() + " exists and is not a folder");
+    }
+    if (!fs::is_empty(dir, error)) {
+      if (!force) {
+        throw core::OutputError(dir.string() + " is not empty; use --force to overwrite it");
+      }
+      for (const char* name : kOutputs) fs::remove(dir / name, error);
+    }
+  }
+  fs::create_directories(dir, error);
+  if (error) throw core::OutputError("cannot create " + dir.string() + ": " + error.message());
+}
+
+struct Flight {
+  std::vector<core::StereoFrame> frames;
+  std::vector<core::ImuSample> imu;
+};
+
+Flight ReadFlight(const core::EurocDataset& dataset, size_t max_frames) {
+  Flight flight;
+  core::StereoFrameReader stereo = dataset.ReadStereo();
+  core::StereoFrame frame;
+  while ((max_frames == 0 || flight.frames.size() < max_frames) && stereo.Next(&frame)) {
+    flight.frames.push_back(frame);
+  }
+  if (flight.frames.empty()) {
+    throw core::InputError(dataset.mav0_dir().string() + " has no stereo pairs");
+  }
+  core::ImuCsvReader imu = dataset.ReadImu();
+  core::ImuSample sample;
+  while (imu.Next(&sample)) flight.imu.push_back(sample);
+  return flight;
+}
+
+// SE(3) alignment, unless the ground truth barely moves while the frames are taken: then
+// Umeyama's rotation would be fitted to noise, and the first poses are aligned instead.
+core::AlignmentMode AlignmentFor(const std::string& gt_path, const core::Trajectory& frames) {
+  constexpr double kMinExtentM = 1.0;
+  const core::LoadedTrajectory gt = core::ReadTrajectory(gt_path, {});
+  std::optional<Eigen::Vector3d> first;
+  double extent_m = 0.0;
+  for (const core::StampedPose& pose : gt.poses) {
+    if (pose.t_ns < frames.front().t_ns || pose.t_ns > frames.back().t_ns) continue;
+    if (!first) first = pose.T_world_body.translation();
+    extent_m = std::max(extent_m, (pose.T_world_body.translation() - *first).norm());
+  }
+  return extent_m < kMinExtentM ? core::AlignmentMode::kOrigin : core::AlignmentMode::kSE3;
+}
+
+std::string FrameLogCsv(const std::vector<FrameLog>& log) {
+  std::ostringstream out;
+  out << "#timestamp [ns],status,keyframe_reason,tracked_features,inlier_features,"
+         "new_landmarks,culled_landmarks,alignment_residual,alignment_iterations,frontend_ms\n";
+  for (const FrameLog& f : log) {
+    const frontend::FrameCounters& c = f.counters;
+    out << f.t_ns << ',' << f.status << ',' << f.keyframe_reason << ',' << c.tracked_features << ','
+        << c.inlier_features << ',' << c.new_landmarks << ',' << c.culled_landmarks << ','
+        << Fixed(c.alignment_residual, 3) << ',' << c.alignment_iterations << ','
+        << Fixed(f.frontend_ms, 3) << '\n';
+  }
+  return out.str();
+}
+
+Json TimingJson(const StageTimings& timings) {
+  Json stages = Json::array();
+  for (const auto& [name, s] : timings.Summaries()) {
+    stages.push_back({{"stage", name},
+                      {"count", s.count},
+                      {"median_ms", s.median_ms},
+                      {"p95_ms", s.p95_ms},
+                      {"max_ms", s.max_ms},
+                      {"total_s", 1e-3 * s.total_ms}});
+  }
+  return stages;
+}
+
+Json HealthJson(const backend::HealthCounters& h) {
+  return {{"keyframes_added", h.keyframes_added},
+          {"keyframes_rejected", h.keyframes_rejected},
+          {"failed_solves", h.failed_solves},
+          {"non_finite_states", h.non_finite_states},
+          {"bias_limit_exceeded", h.bias_limit_exceeded},
+          {"speed_limit_exceeded", h.speed_limit_exceeded},
+          {"rejected_observations", h.rejected_observations},
+          {"unknown_landmark_observations", h.unknown_landmark_observations},
+          {"rejected_new_landmarks", h.rejected_new_landmarks},
+          {"rejected_imu_segments", h.rejected_imu_segments},
+          {"rejected_relative_poses", h.rejected_relative_poses},
+          {"imu_reintegrations", h.imu_reintegrations},
+          {"marginalizations", h.marginalizations}};
+}
+
+// ATE of each evaluated trajectory, from perch eval's report.
+Json MetricsSummary(const Json& eval) {
+  Json summary = Json::object();
+  for (const Json& e : eval["estimates"]) {
+    Json entry = {{"ate_translation_rmse_m", e["ate"]["translation_m"]["rmse"]},
+                  {"matched_poses", e["matched_poses"]}};
+    if (!e["ate"]["rotation_deg"].is_null()) {
+      entry["ate_rotation_rmse_deg"] = e["ate"]["rotation_deg"]["rmse"];
+    }
+    summary[e["label"].get<std::string>()] = entry;
+  }
+  return summary;
+}
+
+struct RunSummary {
+  double flight_s = 0.0;
+  double processing_s = 0.0;  // frontend + backend + batch, without image decoding
+  double wall_s = 0.0;        // the whole replay
+};
+
+Json ReportJson(const RunOptions& options, const Pipeline& pipeline, const RunSummary& run,
+                const Json& metrics) {
+  const PipelineCounters& c = pipeline.counters();
+  Json report = {
+      {"dataset", options.dataset_dir},
+      {"config", options.config_path},
+      {"flight_s", run.flight_s},
+      {"processing_s", run.processing_s},
+      {"wall_s", run.wall_s},
+      {"real_time_factor", run.processing_s > 0.0 ? run.flight_s / run.processing_s : 0.0},
+      {"counters",
+       {{"frames", c.frames},
+        {"keyframes", c.keyframes},
+        {"keyframe_reasons", c.keyframe_reasons},
+        {"tracking_status", c.tracking_status},
+        {"keyframes_without_imu_segment", c.keyframes_without_imu_segment},
+        {"frames_without_gyro_prior", c.frames_without_gyro_prior},
+        {"backend_rejections", c.backend_rejections}}},
+      {"backend_health", HealthJson(pipeline.window_health())},
+      {"timing", TimingJson(pipeline.timings())},
+      {"metrics", metrics}};
+  if (pipeline.batch_report()) {
+    const backend::BatchReport& b = *pipeline.batch_report();
+    report["batch"] = {{"ok", b.ok},
+                       {"failure", b.failure},
+                       {"iterations", b.iterations},
+                       {"initial_cost", b.initial_cost},
+                       {"final_cost", b.final_cost},
+                       {"solve_time_s", b.solve_time_s}};
+  }
+  return report;
+}
+
+// The human-readable report: the same content as report.json, as tables.
+std::string ReportText(const Json& report) {
+  std::ostringstream out;
+  out << "flight " << Fixed(report["flight_s"], 1) << " s, processed in "
+      << Fixed(report["processing_s"], 2) << " s (" << Fixed(report["real_time_factor"], 1)
+      << "x real time; " << Fixed(report["wall_s"], 2) << " s with image decoding)\n\n";
+  const Json& c = report["counters"];
+  out << "frames " << c["frames"] << ", keyframes " << c["keyframes"] << "; tracking:";
+  for (const auto& [status, n] : c["tracking_status"].items()) out << " " << status << " " << n;
+  out << "; keyframe reasons:";
+  for (const auto& [reason, n] : c["keyframe_reasons"].items()) out << " " << reason << " " << n;
+  out << "\n";
+  const Json& h = report["backend_health"];
+  out << "backend: " << h["keyframes_added"] << " keyframes added, " << h["keyframes_rejected"]
+      << " rejected, " << h["rejected_observations"] << " rejected observations, "
+      << h["unknown_landmark_observations"] << " unknown-landmark observations, "
+      << h["rejected_imu_segments"] << " rejected IMU segments, "
+      << c["keyframes_without_imu_segment"] << " keyframes without IMU coverage\n";
+  for (const Json& rejection : c["backend_rejections"]) {
+    out << "  dropped keyframe " << rejection.get<std::string>() << "\n";
+  }
+  if (report.contains("batch")) {
+    const Json& b = report["batch"];
+    out << "batch smoothing: "
+        << (b["ok"].get<bool>() ? "ok" : "failed: " + b["failure"].get<std::string>()) << ", "
+        << b["iterations"] << " iterations, " << Fixed(b["solve_time_s"], 2) << " s\n";
+  }
+  out << "\n";
+  TextTable timing({"stage", "count", "median ms", "p95 ms", "max ms", "total s"}, "lrrrrr");
+  for (const Json& s : report["timing"]) {
+    timing.Row({s["stage"], std::to_string(s["count"].get<size_t>()), Fixed(s["median_ms"], 2),
+                Fixed(s["p95_ms"], 2), Fixed(s["max_ms"], 2), Fixed(s["total_s"], 2)});
+  }
+  timing.Print(out);
+  if (!report["metrics"].empty()) {
+    out << "\n";
+    TextTable metrics({"trajectory", "poses", "ATE rmse m", "ATE rot rmse deg"}, "lrrr");
+    for (const auto& [label, m] : report["metrics"].items()) {
+      metrics.Row(
+          {label, std::to_string(m["matched_poses"].get<size_t>()),
+           Fixed(m["ate_translation_rmse_m"], 4),
+           m.contains("ate_rotation_rmse_deg") ? Fixed(m["ate_rotation_rmse_deg"], 3) : "-"});
+    }
+    metrics.Print(out);
+  }
+  return out.str();
+}
+
+int RunRun(const RunOptions& options) {
+  const Clock::time_point start = Clock::now();
+  const PipelineConfig config = core::LoadConfigFile<PipelineConfig>(options.config_path);
+  core::EurocReadOptions read;
+  read.strict = options.strict;
+  read.max_rejected_fraction = options.max_rejected_fraction;
+  const core::EurocDataset dataset(options.dataset_dir, read);
+  const Flight flight = ReadFlight(dataset, options.max_frames);
+  const core::StereoRigCalibration& rig = dataset.calibration();
+  Pipeline pipeline(config, rig, flight.imu, flight.frames.front().t_ns);
+  const fs::path out_dir(options.out_dir);
+  PrepareOutput(out_dir, options.force);
+
+  ProgressReporter progress(!options.quiet, "running", "processed", "frames");
+  RunSummary run;
+  frontend::StereoImages images;
+  for (size_t i = 0; i < flight.frames.size(); ++i) {
+    core::LoadStereoImages(flight.frames[i], rig, &images.left, &images.right);
+    const Clock::time_point frame_start = Clock::now();
+    pipeline.ProcessFrame(flight.frames[i].t_ns, images);
+    run.processing_s += SecondsSince(frame_start);
+    progress(i + 1, flight.frames.size());
+  }
+  const Clock::time_point finish_start = Clock::now();
+  pipeline.Finish();
+  run.processing_s += SecondsSince(finish_start);
+  run.wall_s = SecondsSince(start);
+  run.flight_s = core::NsToSeconds(flight.frames.back().t_ns - flight.frames.front().t_ns);
+
+  core::WriteTumTrajectory(out_dir / "trajectory_frames.tum", pipeline.frames());
+  core::WriteTumTrajectory(out_dir / "trajectory_keyframes.tum", pipeline.keyframes());
+  core::WriteFileAtomic(out_dir / "frames.csv", FrameLogCsv(pipeline.frame_log()));
+  core::WriteFileAtomic(out_dir / "config.yaml", core::ConfigToYaml(config));
+  Json metrics = Json::object();
+  if (dataset.has_ground_truth()) {
+    EvalOptions eval;
+    eval.gt_path = dataset.ground_truth_csv().string();
+    eval.est_paths = {(out_dir / "trajectory_keyframes.tum").string(),
+                      (out_dir / "trajectory_frames.tum").string()};
+    eval.labels = {"keyframes", "frames"};
+    eval.align = AlignmentFor(eval.gt_path, pipeline.frames());
+    // Pose to pose: defined however short the flight (a still vehicle walks no metre).
+    eval.rpe.delta = 1.0;
+    eval.rpe.unit = core::DeltaUnit::kFrames;
+    eval.json_path = (out_dir / "eval.json").string();
+    eval.plot_path = (out_dir / "eval.png").string();
+    try {
+      metrics = MetricsSummary(EvaluateAndReport(eval, std::cout));
+    } catch (const core::DegenerateInputError& e) {
+      if (eval.align == core::AlignmentMode::kOrigin) throw;
+      std::cout << "SE(3) alignment undefined (" << e.what() << "); aligning the first poses\n";
+      eval.align = core::AlignmentMode::kOrigin;
+      metrics = MetricsSummary(EvaluateAndReport(eval, std::cout));
+    }
+    std::cout << "\n";
+  }
+  const Json report = ReportJson(options, pipeline, run, metrics);
+  const std::string text = ReportText(report);
+  core::WriteFileAtomic(out_dir / "report.json", report.dump(2) + "\n");
+  core::WriteFileAtomic(out_dir / "report.md", "# perch run\n\n```\n" + text + "```\n");
+  std::cout << text << "\noutputs in " << out_dir.string() << "/\n";
+  return kExitOk;
+}
+
+}  // namespace
+
+void AddRunCommand(CLI::App& app, CommandRunner* run) {
+  auto options = std::make_shared<RunOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "run", "Estimate a recorded flight: visual frontend -> sliding window (-> batch smoothing)");
+  cmd->add_option("--dataset", options->dataset_dir, "EuRoC/ASL dataset folder (with mav0/)")
+      ->required();
+  cmd->add_option("--config", options->config_path,
+                  "pipeline config, e.g. configs/vio.yaml (see configs/)")
+      ->required();
+  cmd->add_option("--out", options->out_dir, "run folder for the outputs")->required();
+  cmd->add_option("--max-frames", options->max_frames, "process only the first N frames (0: all)")
+      ->capture_default_str();
+  cmd->add_flag("--force", options->force,
+                "write into a non-empty folder, replacing an earlier run's outputs");
+  cmd->add_flag("--quiet", options->quiet, "no progress on stderr");
+  cmd->add_flag("--strict", options->strict, "any rejected dataset row is an error");
+  cmd->add_option("--max-rejected-fraction", options->max_rejected_fraction,
+                  "largest fraction of rejected rows per dataset table")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  cmd->callback([options, run] { *run = [options] { return RunRun(*options); }; });
+}
+
+}  // namespace perch::tools
