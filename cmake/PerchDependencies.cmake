@@ -5,7 +5,8 @@ find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d featu
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree search filters registration io features)
+# PCL only for the registration baselines in mapping/ (no io: that pulls in VTK).
+find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree search registration)
 find_package(opengv REQUIRED)
 find_package(Threads REQUIRED)
 if(PERCH_BUILD_TESTS)
@@ -21,7 +22,8 @@ if(NOT Ceres_FOUND OR NOT CERES_VERSION VERSION_GREATER_EQUAL 2.1)
   message(FATAL_ERROR "perch needs Ceres >= 2.1")
 endif()
 
-# Imported targets for PCL, so its include paths stay on the targets that use PCL.
+# An interface target for PCL, linked PRIVATE by mapping/ so that PCL's include paths and
+# definitions never reach the targets that use mapping.
 add_library(perch_pcl INTERFACE)
 target_include_directories(perch_pcl SYSTEM INTERFACE ${PCL_INCLUDE_DIRS})
 target_link_libraries(perch_pcl INTERFACE ${PCL_LIBRARIES})

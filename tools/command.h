@@ -28,5 +28,6 @@ void AddInfoCommand(CLI::App& app, CommandRunner* run);
 void AddEvalCommand(CLI::App& app, CommandRunner* run);
 void AddSimulateCommand(CLI::App& app, CommandRunner* run);
 void AddRunCommand(CLI::App& app, CommandRunner* run);
+void AddLandingCommand(CLI::App& app, CommandRunner* run);
 
 }  // namespace perch::tools

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   AddEvalCommand(app, &run);
   AddSimulateCommand(app, &run);
   AddRunCommand(app, &run);
+  AddLandingCommand(app, &run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -11,6 +11,7 @@
 #include "core/lie.h"
 #include "core/stereo_rectifier.h"
 #include "core/time.h"
+#include "mapping/dense_stereo.h"
 
 namespace perch::tools {
 namespace {
@@ -48,8 +49,19 @@ Pipeline::Pipeline(const PipelineConfig& config, const core::StereoRigCalibratio
     : config_(config),
       rig_(rig),
       imu_(std::move(imu)),
+      rectifier_(std::make_unique<core::StereoRectifier>(rig)),
+      T_body_cam_(rectifier_->rectified_left().T_body_cam),
       frontend_(config.frontend, rig),
       window_(config.backend, RectifiedRig(rig)) {
+  if (config_.needs_dense_stereo()) {
+    dense_stereo_ = std::make_unique<mapping::DenseStereo>(
+        config_.mapping.dense_stereo,
+        mapping::RectifiedStereoCamera{rectifier_->fx(), rectifier_->fy(), rectifier_->cx(),
+                                       rectifier_->cy(), rectifier_->baseline_m()});
+  }
+  if (config_.icp.enabled) {
+    icp_ = std::make_unique<frontend::IcpFrontend>(config_.icp, T_body_cam_);
+  }
   if (config_.uses_imu() && imu_.size() < 2) {
     throw core::DegenerateInputError(
         "the pipeline uses the IMU (backend.factors.imu.enabled or run.gyro_rotation_prior) "
@@ -58,6 +70,8 @@ Pipeline::Pipeline(const PipelineConfig& config, const core::StereoRigCalibratio
   }
   Initialize(first_frame_t_ns);
 }
+
+Pipeline::~Pipeline() = default;
 
 void Pipeline::Initialize(int64_t first_frame_t_ns) {
   if (!config_.backend.factors.imu.enabled) return;
@@ -103,9 +117,19 @@ std::optional<Eigen::Quaterniond> Pipeline::GyroRotation(int64_t t0_ns, int64_t 
 }
 
 void Pipeline::ProcessFrame(int64_t t_ns, const frontend::StereoImages& images) {
+  frontend::StereoImages rectified;
+  rectified.rectified = true;
+  const Clock::time_point rectify_start = Clock::now();
+  if (images.rectified) {
+    rectified.left = images.left;
+    rectified.right = images.right;
+  } else {
+    rectifier_->Rectify(images.left, images.right, &rectified.left, &rectified.right);
+    timings_.Add("rectification", MsSince(rectify_start));
+  }
   frontend::FrameInput input;
   input.t_ns = t_ns;
-  input.stereo = &images;
+  input.stereo = &rectified;
   if (config_.run.gyro_rotation_prior && last_frame_t_ns_) {
     input.gyro_rotation_prior = GyroRotation(*last_frame_t_ns_, t_ns);
     if (!input.gyro_rotation_prior) ++counters_.frames_without_gyro_prior;
@@ -128,10 +152,11 @@ void Pipeline::ProcessFrame(int64_t t_ns, const frontend::StereoImages& images) 
       {t_ns, frontend::TrackingStatusName(result.status),
        result.is_keyframe ? frontend::KeyframeReasonName(frontend_.last_keyframe_reason()) : "none",
        result.counters, frontend_ms});
-  if (result.is_keyframe && result.observations) AddKeyframe(result);
+  if (result.is_keyframe && result.observations) AddKeyframe(result, rectified);
 }
 
-void Pipeline::AddKeyframe(const frontend::FrameResult& result) {
+void Pipeline::AddKeyframe(const frontend::FrameResult& result,
+                           const frontend::StereoImages& rectified) {
   ++counters_.keyframes;
   ++counters_.keyframe_reasons[frame_log_.back().keyframe_reason];
   backend::KeyframeInput input;
@@ -146,6 +171,13 @@ void Pipeline::AddKeyframe(const frontend::FrameResult& result) {
       ++counters_.keyframes_without_imu_segment;
     }
   }
+  mapping::PointCloud cloud_cam;
+  if (dense_stereo_) {
+    const Clock::time_point stereo_start = Clock::now();
+    cloud_cam = dense_stereo_->Compute(rectified.left, rectified.right).cloud_rect0;
+    timings_.Add("dense stereo", MsSince(stereo_start));
+  }
+  if (icp_) AlignKeyframe(cloud_cam, &input);
   const Clock::time_point start = Clock::now();
   const backend::UpdateReport report = window_.AddKeyframe(input);
   timings_.Add("backend: window update", 1e3 * report.solve_time_s);
@@ -155,13 +187,28 @@ void Pipeline::AddKeyframe(const frontend::FrameResult& result) {
   }
   if (report.accepted) {
     last_keyframe_t_ns_ = result.t_ns;
+    if (config_.run.build_map) clouds_[result.t_ns] = std::move(cloud_cam);
     if (config_.backend.batch.enabled) accepted_inputs_.push_back(std::move(input));
     frontend_.UpdateFromBackend(MakeUpdate(window_));
   } else {
+    if (icp_) icp_->RemoveKeyframe(result.t_ns);
     counters_.backend_rejections.push_back(std::to_string(result.t_ns) + ": " +
                                            report.rejection_reason);
   }
   timings_.Add("backend", MsSince(start));
+}
+
+void Pipeline::AlignKeyframe(const mapping::PointCloud& cloud_cam, backend::KeyframeInput* input) {
+  std::map<int64_t, core::SE3d> T_world_body;
+  for (const backend::KeyframeState& k : window_.WindowKeyframes()) {
+    T_world_body[k.t_ns] = k.T_world_body();
+  }
+  T_world_body[input->t_ns] = *input->T_world_body_guess;
+  const Clock::time_point start = Clock::now();
+  frontend::IcpResult icp = icp_->ProcessKeyframe(input->t_ns, cloud_cam, T_world_body);
+  timings_.Add("icp", MsSince(start));
+  ++counters_.icp_outcomes[frontend::IcpOutcomeName(icp.outcome)];
+  if (icp.measurement) input->relative_poses.push_back(std::move(*icp.measurement));
 }
 
 void Pipeline::RecordEstimate(const backend::KeyframeState& state) {
@@ -173,6 +220,12 @@ void Pipeline::Finish() {
   if (config_.backend.batch.enabled) RunBatch();
   keyframes_.clear();
   for (const auto& [t_ns, state] : estimates_) keyframes_.push_back({t_ns, state.T_world_body()});
+  if (config_.run.build_map) {
+    std::map<int64_t, core::SE3d> T_world_cam;
+    for (const auto& [t_ns, state] : estimates_)
+      T_world_cam[t_ns] = state.T_world_body() * T_body_cam_;
+    map_ = FuseKeyframeClouds(clouds_, T_world_cam, config_.mapping, config_.landing, &timings_);
+  }
 }
 
 void Pipeline::RunBatch() {

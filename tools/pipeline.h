@@ -17,7 +17,15 @@
 // the correction of the keyframe before them (batch estimate times window estimate^-1).
 //
 // The backend models observations with the rectified cameras (the frontend measures in
-// rectified images; frontend/visual/visual_frontend.h).
+// rectified images; frontend/visual/visual_frontend.h). The pipeline rectifies each pair
+// once, for the visual frontend and for dense stereo.
+//
+// Dense stereo (when the map or ICP needs it) runs on keyframes only. With ICP, each
+// keyframe's cloud is aligned to the earlier keyframes' (frontend/icp/icp_frontend.h),
+// seeded by the window's estimates and the frontend's pose of the new keyframe, and the
+// gated measurement goes into the same window update as the keyframe's other factors.
+// With run.build_map, Finish() fuses the accepted keyframes' clouds with the final
+// keyframe poses (tools/map_fusion.h) and evaluates landing on the result.
 
 #include <cstdint>
 #include <map>
@@ -33,8 +41,17 @@
 #include "core/trajectory.h"
 #include "frontend/visual/stereo_images.h"
 #include "frontend/visual/visual_frontend.h"
+#include "mapping/point_cloud.h"
+#include "tools/map_fusion.h"
 #include "tools/pipeline_config.h"
 #include "tools/stage_timings.h"
+
+namespace perch::core {
+class StereoRectifier;
+}
+namespace perch::mapping {
+class DenseStereo;
+}
 
 namespace perch::tools {
 
@@ -46,6 +63,7 @@ struct PipelineCounters {
   int64_t keyframes_without_imu_segment = 0;        // the IMU did not cover the interval
   int64_t frames_without_gyro_prior = 0;            // idem, between frames (gyro prior on)
   std::vector<std::string> backend_rejections;      // "t_ns: reason" of dropped keyframes
+  std::map<std::string, int64_t> icp_outcomes;      // keyframes per frontend::IcpOutcome name
 };
 
 // One line of the run's per-frame log.
@@ -64,12 +82,15 @@ class Pipeline {
   // window cannot initialize, core::InputError for unusable calibrations.
   Pipeline(const PipelineConfig& config, const core::StereoRigCalibration& rig,
            std::vector<core::ImuSample> imu, int64_t first_frame_t_ns);
+  ~Pipeline();
 
   // Frames in strictly increasing time; raw (unrectified) images.
   void ProcessFrame(int64_t t_ns, const frontend::StereoImages& images);
-  // Collects the final keyframe estimates and runs the batch smoother when enabled.
+  // Collects the final keyframe estimates, runs the batch smoother when enabled, and
+  // fuses the map when run.build_map.
   void Finish();
 
+  const PipelineConfig& config() const { return config_; }
   const core::Trajectory& frames() const { return frames_; }
   const core::Trajectory& keyframes() const { return keyframes_; }
   const std::vector<FrameLog>& frame_log() const { return frame_log_; }
@@ -79,18 +100,32 @@ class Pipeline {
   const StageTimings& timings() const { return timings_; }
   // The static initialization's state (IMU pipelines only).
   const std::optional<backend::KeyframeState>& initial_state() const { return initial_state_; }
+  // Accepted keyframes' dense clouds in the rectified left camera frame (run.build_map).
+  const std::map<int64_t, mapping::PointCloud>& keyframe_clouds() const { return clouds_; }
+  // The camera frame of the clouds.
+  const core::SE3d& T_body_cam() const { return T_body_cam_; }
+  // After Finish() with run.build_map: the map fused with the final keyframe poses.
+  const std::optional<FusedMap>& map() const { return map_; }
 
  private:
   void Initialize(int64_t first_frame_t_ns);
   std::optional<Eigen::Quaterniond> GyroRotation(int64_t t0_ns, int64_t t1_ns);
-  void AddKeyframe(const frontend::FrameResult& result);
+  void AddKeyframe(const frontend::FrameResult& result, const frontend::StereoImages& rectified);
+  // The keyframe's ICP measurement (if accepted) goes into `input`.
+  void AlignKeyframe(const mapping::PointCloud& cloud_cam, backend::KeyframeInput* input);
   void RecordEstimate(const backend::KeyframeState& state);
   void RunBatch();
 
   PipelineConfig config_;
   core::StereoRigCalibration rig_;
   std::vector<core::ImuSample> imu_;
+  std::unique_ptr<core::StereoRectifier> rectifier_;
+  core::SE3d T_body_cam_;  // rectified left camera
   frontend::VisualFrontend frontend_;
+  std::unique_ptr<mapping::DenseStereo> dense_stereo_;  // when needed
+  std::unique_ptr<frontend::IcpFrontend> icp_;          // when enabled
+  std::map<int64_t, mapping::PointCloud> clouds_;       // run.build_map
+  std::optional<FusedMap> map_;
   backend::SlidingWindowSmoother window_;
   std::optional<backend::KeyframeState> initial_state_;
 

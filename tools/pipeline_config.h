@@ -3,24 +3,36 @@
 //
 //   run:       how the flight is replayed (this header)
 //   frontend:  the visual frontend (frontend/visual/visual_frontend_config.h)
+//   icp:       ICP relative poses between keyframe clouds (frontend/icp/icp_frontend.h)
+//   mapping:   dense stereo per keyframe, fused voxel map (mapping/mapping_config.h)
+//   landing:   elevation grid and landing evaluation of the map (landing/landing_map.h,
+//              the format of `perch landing --config`)
 //   backend:   factors, window, solver, batch smoothing, health, initialization
 //              (backend/backend_config.h)
 //
-// Shipped pipelines: configs/vo.yaml, vio.yaml, imu_only.yaml and the *_batch variants.
+// Shipped pipelines: configs/vo.yaml, vio.yaml, vio_icp.yaml, imu_only.yaml and the
+// *_batch variants.
 
 #include "backend/backend_config.h"
 #include "core/config.h"
+#include "frontend/icp/icp_frontend.h"
 #include "frontend/visual/visual_frontend_config.h"
+#include "landing/landing_map.h"
+#include "mapping/mapping_config.h"
 
 namespace perch::tools {
 
 struct RunConfig {
   // Integrate the gyro between frames as the frontend's rotation prior (needs an IMU).
   bool gyro_rotation_prior = true;
+  // Dense stereo per keyframe, fused with the final poses into a map that is evaluated
+  // for landing at the end of the flight.
+  bool build_map = true;
 
   template <class V>
   void Visit(V& v) {
     v("gyro_rotation_prior", gyro_rotation_prior);
+    v("build_map", build_map);
   }
   void Validate() const {}
 };
@@ -28,20 +40,33 @@ struct RunConfig {
 struct PipelineConfig {
   RunConfig run;
   frontend::VisualFrontendConfig frontend;
+  frontend::IcpConfig icp;
+  mapping::MappingConfig mapping;
+  landing::CloudLandingConfig landing;
   backend::BackendConfig backend;
 
   template <class V>
   void Visit(V& v) {
     v("run", run);
     v("frontend", frontend);
+    v("icp", icp);
+    v("mapping", mapping);
+    v("landing", landing);
     v("backend", backend);
   }
   void Validate() const {
     core::ValidateSection("run", run);
     core::ValidateSection("frontend", frontend);
+    core::ValidateSection("icp", icp);
+    core::ValidateSection("mapping", mapping);
+    core::ValidateSection("landing", landing);
     core::ValidateSection("backend", backend);
+    // Measurements the backend would drop are a config mistake, not an ablation.
+    core::RequireConfig(!icp.enabled || backend.factors.icp.enabled, "icp.enabled",
+                        "needs backend.factors.icp.enabled: true");
   }
   bool uses_imu() const { return backend.factors.imu.enabled || run.gyro_rotation_prior; }
+  bool needs_dense_stereo() const { return run.build_map || icp.enabled; }
 };
 
 }  // namespace perch::tools

@@ -1,6 +1,7 @@
 // `perch run --dataset DIR --config PIPELINE.yaml --out RUN_DIR`: replays a recorded flight
-// (EuRoC layout) through the visual frontend and the sliding-window smoother, optionally
-// batch-smooths it, and writes into RUN_DIR:
+// (EuRoC layout) through the visual frontend (and the ICP frontend) and the sliding-window
+// smoother, optionally batch-smooths it, fuses the map and evaluates landing, and writes
+// into RUN_DIR:
 //   trajectory_frames.tum     every frame's pose (the frontend's, as delivered online)
 //   trajectory_keyframes.tum  every keyframe's final estimate
 //   frames.csv                per frame: tracking status, keyframe reason, feature counts,
@@ -11,6 +12,10 @@
 //                             (SE(3)-aligned; first pose onto first pose when the ground
 //                             truth moves less than 1 m during the frames or its
 //                             positions are collinear)
+//   map.ply, elevation/, landing.png, landing_sites.json, landing_map.ply
+//                             the fused map and its landing evaluation (run.build_map;
+//                             tools/map_report.h); with a simulated flight's
+//                             landing_truth/, report.json's map.truth compares them with it
 // The config, the dataset and the initialization are checked before anything is written.
 
 #include <algorithm>
@@ -35,6 +40,7 @@
 #include "core/trajectory_io.h"
 #include "tools/command.h"
 #include "tools/eval_command.h"
+#include "tools/map_report.h"
 #include "tools/pipeline.h"
 #include "tools/pipeline_config.h"
 #include "tools/progress.h"
@@ -60,11 +66,17 @@ struct RunOptions {
 
 constexpr const char* kOutputs[] = {"trajectory_frames.tum",
                                     "trajectory_keyframes.tum",
+                                    "frames.csv",
                                     "config.yaml",
                                     "report.json",
                                     "report.md",
                                     "eval.json",
-                                    "eval.png"};
+                                    "eval.png",
+                                    "map.ply",
+                                    "elevation",
+                                    "landing.png",
+                                    "landing_sites.json",
+                                    "landing_map.ply"};
 
 double SecondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
@@ -87,7 +99,7 @@ void PrepareOutput(const fs::path& dir, bool force) {
       if (!force) {
         throw core::OutputError(dir.string() + " is not empty; use --force to overwrite it");
       }
-      for (const char* name : kOutputs) fs::remove(dir / name, error);
+      for (const char* name : kOutputs) fs::remove_all(dir / name, error);
     }
   }
   fs::create_directories(dir, error);
@@ -194,7 +206,7 @@ struct RunSummary {
 };
 
 Json ReportJson(const RunOptions& options, const Pipeline& pipeline, const RunSummary& run,
-                const Json& metrics) {
+                const Json& metrics, const Json& map) {
   const PipelineCounters& c = pipeline.counters();
   Json report = {
       {"dataset", options.dataset_dir},
@@ -210,10 +222,12 @@ Json ReportJson(const RunOptions& options, const Pipeline& pipeline, const RunSu
         {"tracking_status", c.tracking_status},
         {"keyframes_without_imu_segment", c.keyframes_without_imu_segment},
         {"frames_without_gyro_prior", c.frames_without_gyro_prior},
-        {"backend_rejections", c.backend_rejections}}},
+        {"backend_rejections", c.backend_rejections},
+        {"icp_outcomes", c.icp_outcomes}}},
       {"backend_health", HealthJson(pipeline.window_health())},
       {"timing", TimingJson(pipeline.timings())},
       {"metrics", metrics}};
+  if (!map.is_null()) report["map"] = map;
   if (pipeline.batch_report()) {
     const backend::BatchReport& b = *pipeline.batch_report();
     report["batch"] = {{"ok", b.ok},
@@ -224,6 +238,28 @@ Json ReportJson(const RunOptions& options, const Pipeline& pipeline, const RunSu
                        {"solve_time_s", b.solve_time_s}};
   }
   return report;
+}
+
+std::string RatioText(const Json& value) {
+  return value.is_null() ? "-" : Fixed(value.get<double>(), 4);
+}
+
+std::string MapText(const Json& map) {
+  std::ostringstream out;
+  out << "map: " << map["keyframes_fused"] << " keyframes fused into " << map["voxels"]
+      << " voxels; landing: safe " << Fixed(map["safe_area_m2"], 1) << " m^2, unsafe "
+      << Fixed(map["unsafe_area_m2"], 1) << " m^2, unknown " << Fixed(map["unknown_area_m2"], 1)
+      << " m^2, " << map["landing_sites"] << " candidate sites\n";
+  if (!map.contains("truth")) return out.str();
+  for (const char* poses : {"estimated_poses", "true_poses"}) {
+    const Json& t = map["truth"][poses];
+    out << "  vs landing truth, map from " << poses << ": precision " << RatioText(t["precision"])
+        << " (" << t["false_safe"] << " unsafe cells called safe), recall "
+        << RatioText(t["recall"]) << "; flat ground: points " << RatioText(t["flat_points_rms_m"])
+        << " m RMS, cells " << RatioText(t["flat_cells_rms_m"]) << " m RMS (mean "
+        << RatioText(t["flat_cells_mean_m"]) << " m)\n";
+  }
+  return out.str();
 }
 
 // The human-readable report: the same content as report.json, as tables.
@@ -247,6 +283,12 @@ std::string ReportText(const Json& report) {
   for (const Json& rejection : c["backend_rejections"]) {
     out << "  dropped keyframe " << rejection.get<std::string>() << "\n";
   }
+  if (!c["icp_outcomes"].empty()) {
+    out << "icp alignments:";
+    for (const auto& [outcome, n] : c["icp_outcomes"].items()) out << " " << outcome << " " << n;
+    out << "\n";
+  }
+  if (report.contains("map")) out << MapText(report["map"]);
   if (report.contains("batch")) {
     const Json& b = report["batch"];
     out << "batch smoothing: "
@@ -308,6 +350,7 @@ int RunRun(const RunOptions& options) {
   core::WriteFileAtomic(out_dir / "frames.csv", FrameLogCsv(pipeline.frame_log()));
   core::WriteFileAtomic(out_dir / "config.yaml", core::ConfigToYaml(config));
   Json metrics = Json::object();
+  std::optional<core::AlignmentMode> alignment_mode;
   if (dataset.has_ground_truth()) {
     EvalOptions eval;
     eval.gt_path = dataset.ground_truth_csv().string();
@@ -328,11 +371,22 @@ int RunRun(const RunOptions& options) {
       eval.align = core::AlignmentMode::kOrigin;
       metrics = MetricsSummary(EvaluateAndReport(eval, std::cout));
     }
+    alignment_mode = eval.align;
     std::cout << "\n";
   }
-  const Json report = ReportJson(options, pipeline, run, metrics);
-  const std::string text = ReportText(report);
+  Json map;
+  if (pipeline.map()) {
+    map = WriteMapOutputs(*pipeline.map(), pipeline.keyframes(), out_dir);
+    const fs::path truth_dir = fs::path(options.dataset_dir) / "landing_truth";
+    if (alignment_mode && fs::exists(truth_dir / "landing_truth.yaml")) {
+      map["truth"] =
+          EvaluateMapWithTruth(pipeline, core::ReadTrajectory(dataset.ground_truth_csv(), {}).poses,
+                               *alignment_mode, sim::ReadLandingTruth(truth_dir));
+    }
+  }
+  const Json report = ReportJson(options, pipeline, run, metrics, map);
   core::WriteFileAtomic(out_dir / "report.json", report.dump(2) + "\n");
+  const std::string text = ReportText(report);
   core::WriteFileAtomic(out_dir / "report.md", "# perch run\n\n```\n" + text + "```\n");
   std::cout << text << "\noutputs in " << out_dir.string() << "/\n";
   return kExitOk;

@@ -1,5 +1,6 @@
 // `perch run` end to end on the short simulated flight (configs/sim/short.yaml: 3 s hover,
-// then a 16 m lane and a turn at 8 m; 241 frames), with the shipped vo and vio pipelines.
+// then a 16 m lane and a turn at 8 m; 241 frames), with the shipped vo, vio and vio_icp
+// pipelines.
 // One test simulates once and runs both (each test is its own process under ctest).
 
 #include <gtest/gtest.h>
@@ -24,8 +25,10 @@ nlohmann::json RunPipeline(const fs::path& flight, const std::string& pipeline,
                             (test::SourceDir() / "configs" / (pipeline + ".yaml")).string(),
                             "--out", out.string(), "--quiet"}),
             kExitOk);
-  for (const char* name : {"trajectory_frames.tum", "trajectory_keyframes.tum", "frames.csv",
-                           "config.yaml", "report.md", "eval.json", "eval.png"}) {
+  for (const char* name :
+       {"trajectory_frames.tum", "trajectory_keyframes.tum", "frames.csv", "config.yaml",
+        "report.md", "eval.json", "eval.png", "map.ply", "landing.png", "landing_sites.json",
+        "landing_map.ply", "elevation/height.tiff"}) {
     EXPECT_TRUE(fs::exists(out / name)) << pipeline << ": " << name;
   }
   return test::ReadJson(out / "report.json");
@@ -64,6 +67,21 @@ TEST(RunE2eTest, VoAndVioTrackTheShortFlightWithinCentimetres) {
       << vio_metrics.dump();
   EXPECT_LT(vio_metrics["frames"]["ate_translation_rmse_m"].get<double>(), 0.05);
   EXPECT_LT(vio_metrics["keyframes"]["ate_rotation_rmse_deg"].get<double>(), 0.5);
+
+  // ICP factors join the window; the map is compared with the landing truth.
+  const nlohmann::json icp = RunPipeline(flight, "vio_icp", dir / "vio_icp");
+  ExpectTrackedThroughout(icp);
+  EXPECT_GT(icp["counters"]["icp_outcomes"].value("accepted", 0), 0) << icp["counters"].dump();
+  EXPECT_LT(icp["metrics"]["keyframes"]["ate_translation_rmse_m"].get<double>(), 0.03)
+      << icp["metrics"].dump();
+  const nlohmann::json& map = icp["map"];
+  EXPECT_EQ(map["keyframes_fused"], icp["counters"]["keyframes"]);
+  for (const char* poses : {"estimated_poses", "true_poses"}) {
+    const nlohmann::json& truth = map["truth"][poses];
+    EXPECT_GT(truth["compared_cells"].get<int64_t>(), 1000) << truth.dump();
+    EXPECT_GT(truth["flat_cells_count"].get<int64_t>(), 1000) << truth.dump();
+    EXPECT_TRUE(truth["precision"].is_number()) << truth.dump();
+  }
 
   // Measured 0.5 cm.
   const nlohmann::json vo = RunPipeline(flight, "vo", dir / "vo");

@@ -1,0 +1,52 @@
+#pragma once
+// Comparison of an estimated landing map with a ground-truth safety mask, e.g. the
+// simulator's sim::LandingTruth (copy its grid and `safe` into a SafetyMask in tools/,
+// since landing/ does not depend on sim/).
+//
+// Every truth cell whose centre lies inside the estimated grid is compared with the
+// estimate cell containing that centre; "safe" is the positive class and an estimated
+// unknown cell counts as "not safe":
+//   precision = true_safe / (true_safe + false_safe)      (how trustworthy "safe" is)
+//   recall    = true_safe / (truth-safe cells compared)   (how much safe ground is found)
+// recall_observed leaves out estimated-unknown cells, coverage is the fraction of compared
+// cells the estimate observed. A ratio without any cells to count is NaN.
+
+#include <cstdint>
+#include <vector>
+
+#include "landing/landing_map.h"
+
+namespace perch::landing {
+
+struct SafetyMask {
+  int num_x = 0;
+  int num_y = 0;
+  double cell_size_m = 0.0;
+  double origin_x_m = 0.0;  // centre of cell (0, 0)
+  double origin_y_m = 0.0;
+  std::vector<uint8_t> safe;  // row-major, iy * num_x + ix; non-zero = safe
+};
+
+struct LandingComparison {
+  int64_t true_safe = 0;    // estimate safe, truth safe
+  int64_t false_safe = 0;   // estimate safe, truth unsafe: the dangerous error
+  int64_t missed_safe = 0;  // estimate unsafe, truth safe
+  int64_t true_unsafe = 0;  // estimate unsafe, truth unsafe
+  int64_t unknown_truth_safe = 0;
+  int64_t unknown_truth_unsafe = 0;
+  int64_t outside = 0;  // truth cells outside the estimated grid (not compared)
+  double precision = 0.0;
+  double recall = 0.0;
+  double recall_observed = 0.0;
+  double coverage = 0.0;
+
+  int64_t compared() const {
+    return true_safe + false_safe + missed_safe + true_unsafe + unknown_truth_safe +
+           unknown_truth_unsafe;
+  }
+};
+
+// Throws core::InputError when truth.safe does not hold num_x * num_y cells.
+LandingComparison CompareWithTruth(const LandingMap& estimate, const SafetyMask& truth);
+
+}  // namespace perch::landing

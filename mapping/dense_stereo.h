@@ -1,0 +1,101 @@
+#pragma once
+// Dense stereo: a rectified 8-bit stereo pair -> disparity image and point cloud in the
+// rectified left camera frame (rect0 of core/stereo_rectifier.h: x right, y down, z
+// forward).
+//
+// The pair is optionally downsampled by `downsample` (2 = half resolution, an exact 2x2
+// average) before OpenCV's semi-global (SGBM, 5-direction or 3-way) or block matcher
+// runs; at half resolution SGBM costs a quarter and keeps most of the structure a landing
+// map needs. The disparity image has the matching resolution; its values are in pixels of
+// that resolution, 0 where there is no valid match. Matching pixel (u, v) is the centre of
+// input pixels (s u + (s - 1) / 2, s v + (s - 1) / 2) for s = downsample, so its camera is
+// fx / s, fy / s, (cx - (s - 1) / 2) / s, (cy - (s - 1) / 2) / s with the same baseline.
+//
+// Points: z = fx_s * baseline / d, x = (u - cx_s) z / fx_s, y = (v - cy_s) z / fy_s, for
+// every pixel_stride-th pixel in both directions with a valid disparity and
+// min_range_m <= z <= max_range_m, then voxel-downsampled (voxel_size_m, 0 = off).
+
+#include <opencv2/core.hpp>
+
+#include <memory>
+
+#include "mapping/point_cloud.h"
+
+namespace perch::mapping {
+
+enum class StereoMethod { kSgbm, kSgbm3Way, kBlockMatching };
+
+struct DenseStereoConfig {
+  StereoMethod method = StereoMethod::kSgbm3Way;
+  int downsample = 2;         // 1 or 2
+  int num_disparities = 32;   // at the matching resolution; a multiple of 16
+  int block_size = 5;         // odd; SGBM 1..11, block matching 5..51
+  int uniqueness_ratio = 10;  // percent margin of the best match over the second
+  int speckle_window = 50;    // largest speckle region removed, in pixels; 0 = off
+  int speckle_range = 2;      // disparity variation within a speckle region
+  int lr_max_diff = 1;        // left-right check tolerance in pixels; -1 = off
+  double min_range_m = 0.3;
+  double max_range_m = 20.0;
+  double voxel_size_m = 0.0;  // 0 = every point (consumers downsample as they need)
+  int pixel_stride = 1;
+
+  template <class V>
+  void Visit(V& v) {
+    v.Choice("method", method,
+             {{"sgbm", StereoMethod::kSgbm},
+              {"sgbm_3way", StereoMethod::kSgbm3Way},
+              {"bm", StereoMethod::kBlockMatching}});
+    v("downsample", downsample);
+    v("num_disparities", num_disparities);
+    v("block_size", block_size);
+    v("uniqueness_ratio", uniqueness_ratio);
+    v("speckle_window", speckle_window);
+    v("speckle_range", speckle_range);
+    v("lr_max_diff", lr_max_diff);
+    v("min_range_m", min_range_m);
+    v("max_range_m", max_range_m);
+    v("voxel_size_m", voxel_size_m);
+    v("pixel_stride", pixel_stride);
+  }
+  void Validate() const;
+};
+
+// The rectified pinhole camera pair (core::StereoRectifier gives these values).
+struct RectifiedStereoCamera {
+  double fx = 0.0;
+  double fy = 0.0;
+  double cx = 0.0;
+  double cy = 0.0;
+  double baseline_m = 0.0;
+};
+
+struct DenseStereoResult {
+  cv::Mat disparity_px;  // CV_32F at the matching resolution, 0 = invalid
+  PointCloud cloud_rect0;
+  int num_valid_disparities = 0;  // pixels with a valid disparity
+  int num_points_in_range = 0;    // sampled points within the range limits, before voxels
+};
+
+class DenseStereo {
+ public:
+  // `config` must be Validate()d; throws core::InputError for a camera with
+  // non-positive focal lengths or baseline.
+  DenseStereo(const DenseStereoConfig& config, const RectifiedStereoCamera& camera);
+  ~DenseStereo();
+  DenseStereo(const DenseStereo&) = delete;
+  DenseStereo& operator=(const DenseStereo&) = delete;
+
+  // `left` and `right`: rectified CV_8UC1 images of one size. Throws core::InputError for
+  // empty images, other types or different sizes.
+  DenseStereoResult Compute(const cv::Mat& left, const cv::Mat& right) const;
+
+  const DenseStereoConfig& config() const { return config_; }
+
+ private:
+  struct Matcher;
+  DenseStereoConfig config_;
+  RectifiedStereoCamera camera_;
+  std::unique_ptr<Matcher> matcher_;
+};
+
+}  // namespace perch::mapping

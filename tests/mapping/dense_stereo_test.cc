@@ -1,0 +1,158 @@
+#include "mapping/dense_stereo.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "core/config.h"
+#include "core/error.h"
+
+namespace perch::mapping {
+namespace {
+
+constexpr int kWidth = 752;
+constexpr int kHeight = 480;
+const RectifiedStereoCamera kCamera{450.0, 450.0, 375.5, 239.5, 0.11};
+
+// Smooth random texture (blurred uniform noise, fixed seed).
+cv::Mat Texture() {
+  cv::Mat noise(kHeight, kWidth, CV_8U);
+  cv::RNG rng(7);
+  rng.fill(noise, cv::RNG::UNIFORM, 0, 256);
+  cv::Mat texture;
+  cv::GaussianBlur(noise, texture, cv::Size(0, 0), 1.2);
+  cv::normalize(texture, texture, 0, 255, cv::NORM_MINMAX);
+  return texture;
+}
+
+// The right image of a scene whose left-image disparity at row v is disparity(v):
+// right(u, v) = left(u + disparity(v), v).
+template <class Disparity>
+cv::Mat RightImage(const cv::Mat& left, Disparity disparity) {
+  cv::Mat map_x(left.size(), CV_32F), map_y(left.size(), CV_32F);
+  for (int v = 0; v < left.rows; ++v) {
+    for (int u = 0; u < left.cols; ++u) {
+      map_x.at<float>(v, u) = static_cast<float>(u + disparity(v));
+      map_y.at<float>(v, u) = static_cast<float>(v);
+    }
+  }
+  cv::Mat right;
+  cv::remap(left, right, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  return right;
+}
+
+DenseStereoConfig Config(int downsample, double voxel_size_m) {
+  DenseStereoConfig config;
+  config.downsample = downsample;
+  config.voxel_size_m = voxel_size_m;
+  config.Validate();
+  return config;
+}
+
+TEST(DenseStereoTest, FrontoParallelPlaneAtTheDepthOfItsDisparity) {
+  const cv::Mat left = Texture();
+  const double disparity = 20.0;  // full-resolution pixels
+  const cv::Mat right = RightImage(left, [&](int) { return disparity; });
+  const double depth_m = kCamera.fx * kCamera.baseline_m / disparity;
+  for (const int downsample : {1, 2}) {
+    const DenseStereo stereo(Config(downsample, 0.0), kCamera);
+    const DenseStereoResult result = stereo.Compute(left, right);
+    ASSERT_EQ(result.disparity_px.cols, kWidth / downsample);
+    ASSERT_EQ(result.disparity_px.rows, kHeight / downsample);
+    // Everything but the left border (no match there) gets a disparity.
+    const int pixels = result.disparity_px.cols * result.disparity_px.rows;
+    EXPECT_GT(result.num_valid_disparities, 0.85 * pixels) << "downsample " << downsample;
+    ASSERT_EQ(result.cloud_rect0.size(), static_cast<size_t>(result.num_points_in_range));
+    int near = 0;
+    for (const Eigen::Vector3f& p : result.cloud_rect0) near += std::abs(p.z() - depth_m) < 0.02;
+    EXPECT_GT(near, 0.95 * result.cloud_rect0.size()) << "downsample " << downsample;
+    // The points at the right depth span the field of view (the right border, which has
+    // no true match in the right image, gives some wrong depths).
+    float min_x = 1e9f, max_x = -1e9f, min_y = 1e9f, max_y = -1e9f;
+    for (const Eigen::Vector3f& p : result.cloud_rect0) {
+      if (std::abs(p.z() - depth_m) >= 0.02) continue;
+      min_x = std::min(min_x, p.x()), max_x = std::max(max_x, p.x());
+      min_y = std::min(min_y, p.y()), max_y = std::max(max_y, p.y());
+    }
+    EXPECT_NEAR(max_x, (kWidth - 1 - kCamera.cx) * depth_m / kCamera.fx, 0.05);
+    EXPECT_NEAR(min_y, -kCamera.cy * depth_m / kCamera.fy, 0.05);
+    EXPECT_NEAR(max_y, (kHeight - 1 - kCamera.cy) * depth_m / kCamera.fy, 0.05);
+    EXPECT_LT(min_x, 0.0f);
+  }
+}
+
+// A camera tilted towards a ground plane sees the disparity grow linearly down the image;
+// the points must lie on that plane.
+TEST(DenseStereoTest, TiltedPlanePointsLieOnThePlane) {
+  const cv::Mat left = Texture();
+  // Disparity d(v) = a + b (v - cy) is the plane n . p = c with n = (0, b, a) / |.|
+  // (camera frame), since 1/z = d / (fx B) and (v - cy) / fy = y / z.
+  const double a = 16.0, b = 0.03;
+  const cv::Mat right = RightImage(left, [&](int v) { return a + b * (v - kCamera.cy); });
+  const DenseStereo stereo(Config(2, 0.0), kCamera);
+  const DenseStereoResult result = stereo.Compute(left, right);
+  ASSERT_GT(result.cloud_rect0.size(), 20000u);
+  const double fb = kCamera.fx * kCamera.baseline_m;
+  int on_plane = 0;
+  for (const Eigen::Vector3f& p : result.cloud_rect0) {
+    // Expected disparity from the point's own y/z, against the one its depth implies.
+    const double d_expected = a + b * kCamera.fy * p.y() / p.z();
+    on_plane += std::abs(fb / p.z() - d_expected) < 1.0;  // half a matching pixel
+  }
+  EXPECT_GT(on_plane, 0.95 * result.cloud_rect0.size());
+}
+
+TEST(DenseStereoTest, RangeLimitsAndVoxelsThinTheCloud) {
+  const cv::Mat left = Texture();
+  const cv::Mat right = RightImage(left, [](int) { return 20.0; });  // depth 2.475 m
+  DenseStereoConfig config = Config(2, 0.0);
+  config.max_range_m = 2.0;
+  EXPECT_TRUE(DenseStereo(config, kCamera).Compute(left, right).cloud_rect0.empty());
+  config.max_range_m = 20.0;
+  config.min_range_m = 3.0;
+  EXPECT_TRUE(DenseStereo(config, kCamera).Compute(left, right).cloud_rect0.empty());
+  config.min_range_m = 0.3;
+  const size_t all = DenseStereo(config, kCamera).Compute(left, right).cloud_rect0.size();
+  config.pixel_stride = 2;
+  const DenseStereoResult strided = DenseStereo(config, kCamera).Compute(left, right);
+  EXPECT_NEAR(strided.cloud_rect0.size(), all / 4.0, all * 0.02);
+  config.pixel_stride = 1;
+  config.voxel_size_m = 0.1;
+  const DenseStereoResult voxels = DenseStereo(config, kCamera).Compute(left, right);
+  // The view at 2.475 m spans about 4.1 x 2.6 m: some 1100 voxels of 0.1 m.
+  EXPECT_GT(voxels.cloud_rect0.size(), 800u);
+  EXPECT_LT(voxels.cloud_rect0.size(), 1600u);
+}
+
+TEST(DenseStereoTest, RejectsUnusableImages) {
+  const DenseStereo stereo(Config(2, 0.05), kCamera);
+  const cv::Mat gray(kHeight, kWidth, CV_8U, cv::Scalar(0));
+  EXPECT_THROW(stereo.Compute(cv::Mat(), gray), core::InputError);
+  EXPECT_THROW(stereo.Compute(gray, cv::Mat(kHeight, kWidth, CV_8UC3)), core::InputError);
+  EXPECT_THROW(stereo.Compute(gray, cv::Mat(kHeight, kWidth - 2, CV_8U)), core::InputError);
+  // A textureless pair is valid input without matches.
+  EXPECT_TRUE(stereo.Compute(gray, gray).cloud_rect0.empty());
+  EXPECT_THROW(DenseStereo(Config(2, 0.05), {450.0, 450.0, 375.5, 239.5, 0.0}), core::InputError);
+}
+
+TEST(DenseStereoTest, ConfigValidationNamesTheKey) {
+  DenseStereoConfig config;
+  config.num_disparities = 40;
+  try {
+    config.Validate();
+    FAIL() << "expected a ConfigValueError";
+  } catch (const core::ConfigValueError& e) {
+    EXPECT_EQ(e.key(), "num_disparities");
+  }
+  config = DenseStereoConfig();
+  config.method = StereoMethod::kBlockMatching;
+  config.block_size = 3;
+  EXPECT_THROW(config.Validate(), core::ConfigValueError);
+  config = DenseStereoConfig();
+  config.max_range_m = config.min_range_m;
+  EXPECT_THROW(config.Validate(), core::ConfigValueError);
+}
+
+}  // namespace
+}  // namespace perch::mapping
