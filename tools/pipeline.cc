@@ -206,8 +206,12 @@ void Pipeline::AlignKeyframe(const mapping::PointCloud& cloud_cam, backend::Keyf
   T_world_body[input->t_ns] = *input->T_world_body_guess;
   const Clock::time_point start = Clock::now();
   frontend::IcpResult icp = icp_->ProcessKeyframe(input->t_ns, cloud_cam, T_world_body);
-  timings_.Add("icp", MsSince(start));
-  ++counters_.icp_outcomes[frontend::IcpOutcomeName(icp.outcome)];
+  const double ms = MsSince(start);
+  timings_.Add("icp", ms);
+  const char* outcome = frontend::IcpOutcomeName(icp.outcome);
+  ++counters_.icp_outcomes[outcome];
+  icp_log_.push_back(
+      {input->t_ns, outcome, icp.registration, icp.correction_m, icp.correction_deg, ms});
   if (icp.measurement) input->relative_poses.push_back(std::move(*icp.measurement));
 }
 

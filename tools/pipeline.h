@@ -75,6 +75,16 @@ struct FrameLog {
   double frontend_ms = 0.0;
 };
 
+// One keyframe's ICP alignment, for the run's icp.csv.
+struct IcpLog {
+  int64_t t_ns = 0;
+  std::string outcome;  // frontend::IcpOutcome name
+  mapping::RegistrationResult registration;
+  double correction_m = 0.0;
+  double correction_deg = 0.0;
+  double ms = 0.0;
+};
+
 class Pipeline {
  public:
   // `imu` holds the flight's samples in time order (may be empty for visual-only pipelines).
@@ -94,6 +104,7 @@ class Pipeline {
   const core::Trajectory& frames() const { return frames_; }
   const core::Trajectory& keyframes() const { return keyframes_; }
   const std::vector<FrameLog>& frame_log() const { return frame_log_; }
+  const std::vector<IcpLog>& icp_log() const { return icp_log_; }
   const PipelineCounters& counters() const { return counters_; }
   const backend::HealthCounters& window_health() const { return window_.counters(); }
   const std::optional<backend::BatchReport>& batch_report() const { return batch_report_; }
@@ -137,6 +148,7 @@ class Pipeline {
   core::Trajectory frames_;
   core::Trajectory keyframes_;
   std::vector<FrameLog> frame_log_;
+  std::vector<IcpLog> icp_log_;
   PipelineCounters counters_;
   std::optional<backend::BatchReport> batch_report_;
   StageTimings timings_;

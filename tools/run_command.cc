@@ -6,6 +6,8 @@
 //   trajectory_keyframes.tum  every keyframe's final estimate
 //   frames.csv                per frame: tracking status, keyframe reason, feature counts,
 //                             alignment residual, frontend time
+//   icp.csv                   per keyframe (ICP pipelines): outcome, registration result
+//                             and failure, correction from the estimate, time
 //   config.yaml               the effective pipeline config (every key)
 //   report.json, report.md    counters, per-stage timings, real-time factor, metrics
 //   eval.json, eval.png       `perch eval` of both trajectories, when there is ground truth
@@ -152,6 +154,22 @@ std::string FrameLogCsv(const std::vector<FrameLog>& log) {
         << c.inlier_features << ',' << c.new_landmarks << ',' << c.culled_landmarks << ','
         << Fixed(c.alignment_residual, 3) << ',' << c.alignment_iterations << ','
         << Fixed(f.frontend_ms, 3) << '\n';
+  }
+  return out.str();
+}
+
+std::string IcpLogCsv(const std::vector<IcpLog>& log) {
+  std::ostringstream out;
+  out << "#timestamp [ns],outcome,iterations,source_points,target_points,inliers,"
+         "inlier_fraction,rms_residual_m,rank,constrained_axes,correction_m,correction_deg,"
+         "icp_ms,failure\n";
+  for (const IcpLog& l : log) {
+    const mapping::RegistrationResult& r = l.registration;
+    out << l.t_ns << ',' << l.outcome << ',' << r.iterations << ',' << r.num_source_points << ','
+        << r.num_target_points << ',' << r.num_inliers << ',' << Fixed(r.inlier_fraction, 3) << ','
+        << Fixed(r.rms_residual_m, 4) << ',' << r.degeneracy.rank << ','
+        << r.degeneracy.ConstrainedAxes() << ',' << Fixed(l.correction_m, 4) << ','
+        << Fixed(l.correction_deg, 3) << ',' << Fixed(l.ms, 2) << ",\"" << r.failure << "\"\n";
   }
   return out.str();
 }
@@ -348,6 +366,7 @@ int RunRun(const RunOptions& options) {
   core::WriteTumTrajectory(out_dir / "trajectory_frames.tum", pipeline.frames());
   core::WriteTumTrajectory(out_dir / "trajectory_keyframes.tum", pipeline.keyframes());
   core::WriteFileAtomic(out_dir / "frames.csv", FrameLogCsv(pipeline.frame_log()));
+  if (config.icp.enabled) core::WriteFileAtomic(out_dir / "icp.csv", IcpLogCsv(pipeline.icp_log()));
   core::WriteFileAtomic(out_dir / "config.yaml", core::ConfigToYaml(config));
   Json metrics = Json::object();
   std::optional<core::AlignmentMode> alignment_mode;
