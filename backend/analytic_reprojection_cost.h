@@ -17,12 +17,20 @@
 // (7 x 6, orthonormal columns), so the ambient Jacobian returned is J_tangent P^T, for
 // which J P = J_tangent. It is the true ambient derivative only up to components along
 // the quaternion's normal, which no solver step uses.
+//
+// First-estimate Jacobians (backend/fej_cost_function.h): WithFrozenValues gives a copy
+// whose residual is taken at the current values and whose J_tangent is taken at the frozen
+// pose and/or landmark, returned as J_tangent P(current)^T; that is what FejCostFunction
+// returns (J_tangent(x~) P0^T P0 P^T, with P0^T P0 = I), without its second evaluation.
 
 #include <ceres/sized_cost_function.h>
 
 #include <Eigen/Core>
 #include <array>
+#include <memory>
+#include <vector>
 
+#include "backend/fej_cost_function.h"
 #include "core/calibration.h"
 #include "core/camera_model.h"
 #include "factors/pose_manifold.h"
@@ -41,7 +49,8 @@ struct RigCamera {
 
 template <int kNumCameras>
 class AnalyticReprojectionCost final
-    : public ceres::SizedCostFunction<2 * kNumCameras, factors::kPoseSize, 3> {
+    : public ceres::SizedCostFunction<2 * kNumCameras, factors::kPoseSize, 3>,
+      public FirstEstimateCostFunction {
  public:
   static constexpr int kResidualSize = 2 * kNumCameras;
   using Observation = Eigen::Matrix<double, kResidualSize, 1>;
@@ -56,10 +65,26 @@ class AnalyticReprojectionCost final
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
 
+  std::unique_ptr<ceres::CostFunction> WithFrozenValues(
+      const std::vector<const double*>& frozen_values) const override;
+
  private:
+  // S B and p_world - p_world_body at a linearization point.
+  struct Linearization {
+    Eigen::Matrix<double, kResidualSize, 3> SB;
+    Eigen::Vector3d offset;
+  };
+
+  // The whitened residual at (pose, p_world), and its linearization there when asked for.
+  bool ResidualAt(const double* pose, const double* p_world, double* residuals,
+                  Linearization* linearization) const;
+
   std::array<const RigCamera*, kNumCameras> cameras_;
   Observation uv_observed_px_;
   SqrtInformation sqrt_information_;
+  // First estimates (nullptr: Jacobians at the current value).
+  const double* frozen_pose_ = nullptr;
+  const double* frozen_p_world_ = nullptr;
 };
 
 extern template class AnalyticReprojectionCost<1>;

@@ -22,7 +22,7 @@ struct SolverConfig {
   SolverType type = SolverType::kDenseSchur;
   int max_iterations = 8;
   int num_threads = 1;
-  double function_tolerance = 1e-6;
+  double function_tolerance = 1e-5;
   // One thread regardless of num_threads, so equal inputs give bit-identical estimates.
   bool deterministic = true;
 

@@ -8,7 +8,8 @@
 //
 // First-estimate Jacobians (backend/fej_cost_function.h): FreezeLinearizationPoint copies a
 // block's current value; from then on every factor touching the block, existing or new,
-// is evaluated through a FejCostFunction that takes its Jacobians at the frozen values.
+// is evaluated through a FejCostFunction that takes its Jacobians at the frozen values (or
+// through the factor's own FirstEstimateCostFunction::WithFrozenValues when it has one).
 //
 // Ownership: the graph, not the problem, owns cost and loss functions, so a factor can be
 // re-wrapped (remove and re-add its residual block) without rebuilding its cost function.
@@ -101,7 +102,7 @@ class FactorGraph {
   struct Factor {
     FactorSource source = FactorSource::kVisual;
     std::unique_ptr<ceres::CostFunction> cost;
-    std::unique_ptr<FejCostFunction> fej;  // set when a block is frozen
+    std::unique_ptr<ceres::CostFunction> fej;  // set when a block is frozen
     std::unique_ptr<ceres::LossFunction> loss;
     std::vector<double*> blocks;
     ceres::ResidualBlockId residual = nullptr;

@@ -24,9 +24,23 @@
 #include <ceres/manifold.h>
 
 #include <Eigen/Core>
+#include <memory>
 #include <vector>
 
 namespace perch::backend {
+
+// A cost function that can take its Jacobians at frozen values itself. The decorator
+// evaluates its inner cost twice and re-projects every manifold Jacobian; a reprojection
+// factor (most of a window's factors, nearly all on frozen poses) does it in one pass at
+// the price of one more projection (tools/bench/backend_bench.cc).
+class FirstEstimateCostFunction {
+ public:
+  virtual ~FirstEstimateCostFunction() = default;
+  // The same residual with Jacobians at x~ as defined above, in the solver tangent of the
+  // CURRENT values (what the decorator produces). frozen_values as for FejCostFunction.
+  virtual std::unique_ptr<ceres::CostFunction> WithFrozenValues(
+      const std::vector<const double*>& frozen_values) const = 0;
+};
 
 class FejCostFunction final : public ceres::CostFunction {
  public:

@@ -457,11 +457,18 @@ std::string KeyframeGraph::SolveAndCheck(const SolverConfig& solver,
   options.num_threads = solver.EffectiveThreads();
   options.function_tolerance = solver.function_tolerance;
   options.logging_type = ceres::SILENT;
+  // Levenberg-Marquardt's diag(J^T J) regularizer already makes its steps invariant to
+  // column scaling, and Cholesky's accuracy hardly depends on it (van der Sluis), so
+  // rescaling the Jacobian in every iteration only costs time (3% of a window update).
+  options.jacobi_scaling = false;
   // The elimination order is left to Ceres: its automatic Schur ordering picks an
   // independent set by ascending degree, stable in the problem's (deterministic) block
   // order, which takes the landmarks (and a few velocity blocks). An explicit
-  // ParameterBlockOrdering would be as fast but orders each group by block address, so
-  // equal runs would round differently.
+  // ParameterBlockOrdering orders each group by block address, so equal runs would round
+  // differently, and it gains little (tools/bench/backend_bench.cc, instructions per window
+  // update): landmarks only costs the same with mixed 2- and 4-row reprojection blocks
+  // (Ceres has no <4,3,6> eliminator), and with stereo split into two mono blocks the
+  // <2,3,6> eliminator saves 7% while marginalization gets slower.
   const bool schur = options.linear_solver_type == ceres::DENSE_SCHUR ||
                      options.linear_solver_type == ceres::SPARSE_SCHUR;
   if (schur && NumLandmarkStates() == 0) {

@@ -40,10 +40,10 @@ icp:
       min_eigenvalue: 0.001
 mapping:
   dense_stereo:
-    method: sgbm_3way          # sgbm | sgbm_3way | bm
+    method: bm                 # sgbm | sgbm_3way | bm (mapping/mapping_config.h: why bm)
     downsample: 2              # half resolution: 4x faster
     num_disparities: 32        # at the matching resolution: ranges from about 0.8 m
-    block_size: 5
+    block_size: 9
     uniqueness_ratio: 10
     speckle_window: 50
     speckle_range: 2
@@ -116,7 +116,7 @@ backend:
     type: dense_schur
     max_iterations: 8
     num_threads: 1
-    function_tolerance: 1.0e-6
+    function_tolerance: 1.0e-5  # converged after ~3 of 8 iterations; 5 on average
     deterministic: true
   batch:
     enabled: true

@@ -10,8 +10,21 @@
 
 namespace perch::mapping {
 
+// Pipelines look down at textured ground from a few metres. There block matching
+// measured 0.11 px RMS disparity error against 0.24 px for SGBM (simulated flight at 4 m,
+// half resolution, 9x9 vs 5x5 blocks; SGBM's smoothness terms spread and lock its
+// sub-pixel errors), so the fused ground is 3 cm RMS instead of 11 cm, in 6 ms instead of
+// 15 ms. SGBM stays the default of DenseStereoConfig: it wins on general scenes with large
+// disparity ranges (Middlebury).
+inline DenseStereoConfig GroundStereoDefaults() {
+  DenseStereoConfig config;
+  config.method = StereoMethod::kBlockMatching;
+  config.block_size = 9;
+  return config;
+}
+
 struct MappingConfig {
-  DenseStereoConfig dense_stereo;
+  DenseStereoConfig dense_stereo = GroundStereoDefaults();
   VoxelMapConfig voxel_map;
 
   template <class V>

@@ -1,5 +1,6 @@
 // The analytic reprojection cost agrees with the autodiff factor of factors/ (residual and
-// Jacobians in the solver tangent) and fails where it fails.
+// Jacobians in the solver tangent) and fails where it fails; its first-estimate copy agrees
+// with the generic FejCostFunction.
 
 #include <gtest/gtest.h>
 
@@ -8,6 +9,7 @@
 #include <random>
 
 #include "backend/analytic_reprojection_cost.h"
+#include "backend/fej_cost_function.h"
 #include "core/lie.h"
 #include "factors/pose_manifold.h"
 #include "factors/reprojection_factor.h"
@@ -91,6 +93,49 @@ TEST(AnalyticReprojectionCostTest, MatchesTheAutodiffFactor) {
                                                    rig.right.T_body_cam);
   CompareAtRandomPoints<1>({&right}, {right_autodiff});
   CompareAtRandomPoints<2>({&left, &right}, {left_autodiff, right_autodiff});
+}
+
+// Frozen pose, frozen landmark or both, each at a perturbed copy of the current value.
+TEST(AnalyticReprojectionCostTest, FrozenCopyMatchesTheGenericDecorator) {
+  const core::StereoRigCalibration rig = DistortedRig();
+  const RigCamera left(rig.left);
+  const RigCamera right(rig.right);
+  const factors::PoseManifold pose_manifold;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  int compared = 0;
+  for (int trial = 0; trial < 30; ++trial) {
+    const core::SE3d T_world_body(
+        core::ExpSO3(Eigen::Vector3d(0.2 * normal(rng), 0.2 * normal(rng), normal(rng))),
+        Eigen::Vector3d(normal(rng), normal(rng), 1.5 + 0.2 * normal(rng)));
+    const core::SE3d T_frozen =
+        T_world_body * core::SE3d(core::ExpSO3(Eigen::Vector3d(0.02 * normal(rng), 0.0, 0.05)),
+                                  Eigen::Vector3d(0.03 * normal(rng), 0.02, 0.0));
+    const Eigen::Vector3d p_world =
+        T_world_body.translation() + Eigen::Vector3d(0.4 * normal(rng), 0.4 * normal(rng), -1.5);
+    const Eigen::Vector3d p_world_frozen = p_world + Eigen::Vector3d(0.02, -0.01, 0.03);
+    const std::array<double, 7> pose = factors::PoseToArray(T_world_body);
+    const std::array<double, 7> pose_frozen = factors::PoseToArray(T_frozen);
+    const Eigen::Vector4d uv(300.0 + 20.0 * normal(rng), 250.0, 280.0, 250.0);
+    const AnalyticReprojectionCost<2> cost({&left, &right}, uv, Eigen::Matrix4d::Identity());
+    const std::vector<std::vector<const double*>> frozen_sets = {
+        {pose_frozen.data(), nullptr},
+        {nullptr, p_world_frozen.data()},
+        {pose_frozen.data(), p_world_frozen.data()}};
+    for (const std::vector<const double*>& frozen : frozen_sets) {
+      const std::unique_ptr<ceres::CostFunction> native = cost.WithFrozenValues(frozen);
+      const FejCostFunction generic(&cost, frozen, {&pose_manifold, nullptr});
+      const Evaluation a = Evaluate(*native, pose, p_world);
+      const Evaluation b = Evaluate(generic, pose, p_world);
+      ASSERT_EQ(a.ok, b.ok) << trial;
+      if (!a.ok) continue;
+      ++compared;
+      EXPECT_EQ(a.residual, b.residual) << trial;
+      EXPECT_LT((a.pose_tangent - b.pose_tangent).norm(), 1e-10 * b.pose_tangent.norm()) << trial;
+      EXPECT_LT((a.landmark - b.landmark).norm(), 1e-10 * b.landmark.norm()) << trial;
+    }
+  }
+  EXPECT_GE(compared, 60);
 }
 
 TEST(AnalyticReprojectionCostTest, FailsBehindTheCamera) {
