@@ -5,25 +5,112 @@
 #include <cstring>
 #include <limits>
 
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
+
 #include "core/camera_model.h"
 
+// The packet code below is inlined into one function per lane count, and on x86-64 the
+// 8-lane one is compiled for AVX2 (picked at run time). Its helpers take and return 8-lane
+// vectors, which would change the baseline calling convention; being inlined, none crosses
+// a call.
+#pragma GCC diagnostic ignored "-Wpsabi"
+#define PACKET_INLINE [[gnu::always_inline]] inline
+#if defined(__x86_64__) && defined(__GNUC__)
+#define PERCH_RENDERER_AVX2 1
+#endif
+
 namespace perch::sim {
-
-struct Renderer::Ray {
-  double ox, oy, oz;  // camera centre in the world frame
-  double dx, dy, dz;  // world direction of the camera-frame ray (x, y, 1)
-  double inv_dx, inv_dy, inv_dz;
-};
-
-struct Renderer::Hit {
-  double t;  // depth (camera z) of the hit
-  double x;
-  double y;
-};
-
 namespace {
 
-constexpr double kInfinity = std::numeric_limits<double>::infinity();
+constexpr float kInfinity = std::numeric_limits<float>::infinity();
+// Replaces a zero ray component, so 1 / d stays finite and keeps a sign the walk can use.
+constexpr float kTiny = 1e-30f;
+// Widening of the terrain's height range [m], far above float rounding of heights: a ray
+// must not end exactly on a level surface at the bottom of the range (flat ground).
+constexpr float kSlabMargin = 1e-3f;
+// Pixels of a row that start from the same guess: one 8-lane packet or two 4-lane ones, so
+// that both trace every pixel alike.
+constexpr int kGuessGroup = 8;
+// Cells a packet walks before its lanes continue alone, and cells the scalar traversal tests
+// before it goes back to the pyramid.
+constexpr int kPacketCells = 3;
+constexpr int kWalkCells = 4;
+constexpr int kNumLevels = HeightPyramid::kNumLevels;
+
+// N lanes of float, int32 and uint8 (GCC and Clang vector extensions). Comparisons give int
+// lanes of -1 (true) or 0, and `mask ? a : b` selects per lane.
+template <int N>
+struct Lanes {
+  typedef float F __attribute__((vector_size(4 * N)));
+  typedef int32_t I __attribute__((vector_size(4 * N)));
+  typedef uint8_t Bytes __attribute__((vector_size(N)));
+};
+// The int lanes that go with float lanes F (what comparing two F gives).
+template <class F>
+using IntLanes = decltype(F{} < F{});
+
+template <class V, class T>
+PACKET_INLINE V Splat(T x) {
+  return V{} + x;
+}
+template <class V>
+PACKET_INLINE V Load(const float* p) {
+  V v;
+  std::memcpy(&v, p, sizeof(v));
+  return v;
+}
+template <class To, class From>
+PACKET_INLINE To BitCast(From from) {
+  To to;
+  std::memcpy(&to, &from, sizeof(to));
+  return to;
+}
+template <class To, class From>
+PACKET_INLINE To Convert(From from) {  // float to int truncates, as static_cast does
+  return __builtin_convertvector(from, To);
+}
+template <class V>
+PACKET_INLINE V Min(V a, V b) {
+  return a < b ? a : b;
+}
+template <class V>
+PACKET_INLINE V Max(V a, V b) {
+  return a > b ? a : b;
+}
+template <class F>
+PACKET_INLINE F Abs(F a) {
+  return a < 0.0f ? -a : a;
+}
+// mask ? x : 0 in one instruction.
+template <class F>
+PACKET_INLINE F Select(IntLanes<F> mask, F x) {
+  return BitCast<F>(mask & BitCast<IntLanes<F>>(x));
+}
+template <class I>
+PACKET_INLINE bool Any(I mask) {
+  uint64_t words[sizeof(I) / 8];
+  std::memcpy(words, &mask, sizeof(words));
+  uint64_t any = 0;
+  for (const uint64_t word : words) any |= word;
+  return any != 0;
+}
+// A loop over std::sqrt would keep its errno check and stay scalar.
+template <class F>
+PACKET_INLINE F Sqrt(F x) {
+#if defined(__SSE__)
+  for (size_t k = 0; k < sizeof(F) / sizeof(__m128); ++k) {
+    __m128 part;
+    std::memcpy(&part, reinterpret_cast<const char*>(&x) + k * sizeof(part), sizeof(part));
+    part = _mm_sqrt_ps(part);
+    std::memcpy(reinterpret_cast<char*>(&x) + k * sizeof(part), &part, sizeof(part));
+  }
+#else
+  for (size_t k = 0; k < sizeof(F) / sizeof(float); ++k) x[k] = std::sqrt(x[k]);
+#endif
+  return x;
+}
 
 uint64_t Mix(uint64_t z) {
   z += 0x9e3779b97f4a7c15ULL;
@@ -32,101 +119,8 @@ uint64_t Mix(uint64_t z) {
   return z ^ (z >> 31);
 }
 
-double SafeInverse(double value) { return value != 0.0 ? 1.0 / value : kInfinity; }
-
-// Narrows [t0, t1] to where the ray's z lies in [lo, hi]; false when nothing is left.
-// Outside that part the ray is either above every surface point of the node (no hit) or
-// below all of them, which it can only reach after crossing the surface.
-template <class Ray>
-bool ClipToSlab(const Ray& ray, double lo, double hi, double* t0, double* t1) {
-  if (ray.dz != 0.0) {
-    double ta = (lo - ray.oz) * ray.inv_dz;
-    double tb = (hi - ray.oz) * ray.inv_dz;
-    if (ta > tb) std::swap(ta, tb);
-    *t0 = std::max(*t0, ta);
-    *t1 = std::min(*t1, tb);
-  } else if (ray.oz < lo || ray.oz > hi) {
-    return false;
-  }
-  return *t0 <= *t1;
-}
-
-// Clips [t0, t1] to the box [x0, x1] x [y0, y1].
-template <class Ray>
-bool ClipToRectangle(const Ray& ray, double x0, double x1, double y0, double y1, double* t0,
-                     double* t1) {
-  const auto clip = [&](double o, double d, double inv, double lo, double hi) {
-    if (d == 0.0) return o >= lo && o <= hi;
-    double ta = (lo - o) * inv;
-    double tb = (hi - o) * inv;
-    if (ta > tb) std::swap(ta, tb);
-    *t0 = std::max(*t0, ta);
-    *t1 = std::min(*t1, tb);
-    return true;
-  };
-  return clip(ray.ox, ray.dx, ray.inv_dx, x0, x1) && clip(ray.oy, ray.dy, ray.inv_dy, y0, y1) &&
-         *t0 <= *t1;
-}
-
-// 2D DDA over the square nodes of side `size` (node (i, j) covers [gx + i size, gx + (i + 1)
-// size) x ...) with indices in [i_lo, i_hi] x [j_lo, j_hi], along the ray for t in
-// [t0, t1]. Calls visit(i, j, t_enter, t_exit) in ray order until it returns true.
-template <class Ray, class Visit>
-bool Walk(const Ray& ray, double gx, double gy, double size, double inv_size, int i_lo, int i_hi,
-          int j_lo, int j_hi, double t0, double t1, Visit&& visit) {
-  // Truncation equals floor here: the clamp maps both to i_lo >= 0 for negative arguments.
-  int i = std::clamp(static_cast<int>((ray.ox + t0 * ray.dx - gx) * inv_size), i_lo, i_hi);
-  int j = std::clamp(static_cast<int>((ray.oy + t0 * ray.dy - gy) * inv_size), j_lo, j_hi);
-  const int step_i = ray.dx > 0.0 ? 1 : -1;
-  const int step_j = ray.dy > 0.0 ? 1 : -1;
-  double t_next_i = kInfinity;
-  double t_delta_i = kInfinity;
-  if (ray.dx != 0.0) {
-    t_next_i = (gx + (i + (step_i > 0 ? 1 : 0)) * size - ray.ox) * ray.inv_dx;
-    t_delta_i = size * std::abs(ray.inv_dx);
-  }
-  double t_next_j = kInfinity;
-  double t_delta_j = kInfinity;
-  if (ray.dy != 0.0) {
-    t_next_j = (gy + (j + (step_j > 0 ? 1 : 0)) * size - ray.oy) * ray.inv_dy;
-    t_delta_j = size * std::abs(ray.inv_dy);
-  }
-  double t_enter = t0;
-  while (true) {
-    const double t_exit = std::min(std::min(t_next_i, t_next_j), t1);
-    if (t_exit >= t_enter && visit(i, j, t_enter, t_exit)) return true;
-    if (t_exit >= t1) return false;
-    if (t_next_i < t_next_j) {
-      i += step_i;
-      if (i < i_lo || i > i_hi) return false;
-      t_enter = t_next_i;
-      t_next_i += t_delta_i;
-    } else {
-      j += step_j;
-      if (j < j_lo || j > j_hi) return false;
-      t_enter = t_next_j;
-      t_next_j += t_delta_j;
-    }
-  }
-}
-
-// log2(x) for x > 0 within 1e-4: exponent bits plus a polynomial in the mantissa. Mip
-// level selection needs no more, and std::log2 is a costly call per pixel.
-float FastLog2(float x) {
-  uint32_t bits;
-  std::memcpy(&bits, &x, sizeof(bits));
-  const float exponent = static_cast<float>(static_cast<int>((bits >> 23) & 0xff) - 127);
-  bits = (bits & 0x007fffffu) | 0x3f800000u;  // mantissa in [1, 2)
-  float m;
-  std::memcpy(&m, &bits, sizeof(m));
-  // ln(m) by a quartic fit on [1, 2), converted to log2.
-  const float ln_m =
-      -1.7417939f + (2.8212026f + (-1.4699568f + (0.44717955f - 0.056570851f * m) * m) * m) * m;
-  return exponent + 1.44269504f * ln_m;
-}
-
 // Approximately N(0, 1): the sum of four 16-bit uniforms of `bits`, centred and scaled.
-float GaussianFromBits(uint64_t bits) {
+PACKET_INLINE float GaussianFromBits(uint64_t bits) {
   const uint32_t sum =
       static_cast<uint32_t>(bits & 0xffff) + static_cast<uint32_t>((bits >> 16) & 0xffff) +
       static_cast<uint32_t>((bits >> 32) & 0xffff) + static_cast<uint32_t>(bits >> 48);
@@ -135,13 +129,445 @@ float GaussianFromBits(uint64_t bits) {
   return (static_cast<float>(sum) + 2.0f - 2.0f * 65536.0f) * kScale;
 }
 
+// log2(x) for x > 0 within 1e-4: exponent bits plus a polynomial in the mantissa. Mip
+// level selection needs no more.
+template <class F>
+PACKET_INLINE F FastLog2(F x) {
+  using I = IntLanes<F>;
+  const I bits = BitCast<I>(x);
+  const F exponent = Convert<F>(((bits >> 23) & 0xff) - 127);
+  const F m = BitCast<F>((bits & 0x007fffff) | 0x3f800000);  // mantissa in [1, 2)
+  // ln(m) by a quartic fit on [1, 2), converted to log2.
+  const F ln_m =
+      -1.7417939f + (2.8212026f + (-1.4699568f + (0.44717955f - 0.056570851f * m) * m) * m) * m;
+  return exponent + 1.44269504f * ln_m;
+}
+
+// First root s > 0 of A s^2 + B s + C for C > 0, +inf if there is none. The smallest positive
+// root is 2 C / (sqrt(D) - B) whenever that denominator is positive, for either sign of A and
+// B (the other root is negative or larger); this form is also exact when A -> 0.
+float FirstRoot(float A, float B, float C) {
+  const float discriminant = B * B - 4.0f * A * C;
+  if (discriminant < 0.0f) return kInfinity;
+  const float denominator = std::sqrt(discriminant) - B;
+  return denominator > 0.0f ? 2.0f * C / denominator : kInfinity;
+}
+template <class F>
+PACKET_INLINE F FirstRoot(F A, F B, F C) {
+  const F discriminant = B * B - 4.0f * A * C;
+  const F denominator = Sqrt(Max(discriminant, Splat<F>(0.0f))) - B;
+  return (discriminant >= 0.0f) & (denominator > 0.0f) ? 2.0f * C / denominator
+                                                       : Splat<F>(kInfinity);
+}
+
+// Per-frame constants of Render and the scene data the traversal reads.
+struct Frame {
+  const Heightfield* terrain;
+  const HeightPyramid* pyramid;
+  const Texture* texture;
+  int num_cells_x, num_cells_y;
+  float min_height, max_height;  // of the terrain, widened by kSlabMargin
+  float rx[3], ry[3], rz[3];     // rows of R_world_cam; x and y in cells
+  float ox, oy, oz;              // camera centre, in Ray units
+  // Texture: level-0 texel coordinates of the camera centre, texels per cell, 1 / texel.
+  float tex_u, tex_v, texels_per_cell, inv_texel;
+  int coarsest_level;
+  uint64_t noise_key;
+  float gain, sigma;
+  uint8_t background;
+  float ground_below_camera;  // terrain height at the camera's (x, y) [m]
+  int width, row_stride;
+  const float* rays_x;
+  const float* rays_y;
+  const float* pixel_scales;
+};
+
+// A ray in cell units: position (ox + t dx, oy + t dy) in cells from the terrain origin and
+// height oz + t dz in metres, for t the depth along the camera's z axis.
+struct Ray {
+  float ox, oy, oz;
+  float dx, dy, dz;
+  float inv_dx, inv_dy;  // of the components, zeros replaced by kTiny
+  float inv_down;        // 1 / -dz for a descending ray, +inf otherwise
+  float inv_speed;       // depth per cell travelled along the faster of x and y
+};
+
+// Tests up to kWalkCells cells along the ray from *t, each with the exact bilinear root. On a
+// miss *t is where the walk stopped, +inf when the ray left the terrain.
+bool WalkCells(const Frame& frame, const Ray& ray, float t_end, float* t, float* t_hit) {
+  const int stride = frame.terrain->num_x();
+  const int step_i = ray.inv_dx > 0.0f ? 1 : -1;
+  const int step_j = ray.inv_dy > 0.0f ? 1 : -1;
+  // Truncation equals floor here: the clamp maps negative arguments to cell 0 either way.
+  int ci = std::clamp(static_cast<int>(ray.ox + *t * ray.dx), 0, frame.num_cells_x - 1);
+  int cj = std::clamp(static_cast<int>(ray.oy + *t * ray.dy), 0, frame.num_cells_y - 1);
+  float t_next_i = (static_cast<float>(ci + (step_i > 0)) - ray.ox) * ray.inv_dx;
+  float t_next_j = (static_cast<float>(cj + (step_j > 0)) - ray.oy) * ray.inv_dy;
+  float t_enter = *t;
+  int walked = 0;
+  while (true) {
+    const float t_exit = std::min(std::min(t_next_i, t_next_j), t_end);
+    // A ray starting on a cell border may see an empty first cell.
+    if (t_exit > t_enter) {
+      ++walked;
+      const float* row0 = &frame.terrain->heights()[static_cast<size_t>(cj) * stride + ci];
+      const float* row1 = row0 + stride;
+      const float h00 = row0[0], h10 = row0[1], h01 = row1[0], h11 = row1[1];
+      const float z_enter = ray.oz + t_enter * ray.dz;
+      // The patch lies below its highest corner: a ray above it on the whole segment misses.
+      if (std::min(z_enter, ray.oz + t_exit * ray.dz) <=
+          std::max(std::max(h00, h10), std::max(h01, h11))) {
+        // h = h00 + b u + c v + e u v in cell coordinates u, v in [0, 1]; along the ray
+        // u = ua + dx s, v = va + dy s with s = t - t_enter, so z - h = A s^2 + B s + C.
+        const float ua = ray.ox + t_enter * ray.dx - static_cast<float>(ci);
+        const float va = ray.oy + t_enter * ray.dy - static_cast<float>(cj);
+        const float b = h10 - h00;
+        const float c = h01 - h00;
+        const float e = h00 - h10 - h01 + h11;
+        const float C = z_enter - h00 - b * ua - c * va - e * ua * va;
+        // C <= 0: already at or below the surface on entry, which happens when the crossing
+        // lies within rounding of the cell border.
+        if (C <= 0.0f) {
+          *t_hit = t_enter;
+          return true;
+        }
+        const float B = ray.dz - b * ray.dx - c * ray.dy - e * (ua * ray.dy + va * ray.dx);
+        const float s = FirstRoot(-e * ray.dx * ray.dy, B, C);
+        if (s <= t_exit - t_enter) {
+          *t_hit = t_enter + s;
+          return true;
+        }
+      }
+    }
+    t_enter = t_exit;
+    if (t_exit >= t_end) break;
+    if (t_next_i < t_next_j) {
+      ci += step_i;
+      t_next_i += std::abs(ray.inv_dx);
+    } else {
+      cj += step_j;
+      t_next_j += std::abs(ray.inv_dy);
+    }
+    // Stepping off the grid is leaving the terrain (its rectangle bounds t_end up to rounding).
+    if (ci < 0 || ci >= frame.num_cells_x || cj < 0 || cj >= frame.num_cells_y) break;
+    if (walked == kWalkCells) {
+      *t = t_enter;
+      return false;
+    }
+  }
+  *t = kInfinity;
+  return false;
+}
+
+// Continues a traversal from depth t at pyramid `level` (-1: at the cells).
+bool Intersect(const Frame& frame, const Ray& ray, float t, float t_end, int level, float* t_hit) {
+  while (t <= t_end) {
+    if (level < 0) {
+      if (WalkCells(frame, ray, t_end, &t, t_hit)) return true;
+      level = 0;
+      continue;
+    }
+    const HeightPyramid::Level& l = frame.pyramid->level(level);
+    const float x = std::max(ray.ox + t * ray.dx, 0.0f);
+    const float y = std::max(ray.oy + t * ray.dy, 0.0f);
+    const int i = std::min(static_cast<int>(x * l.inv_node_cells), l.width - 1);
+    const int j = std::min(static_cast<int>(y * l.inv_node_cells), l.height - 1);
+    const float top = l.top[static_cast<size_t>(j) * l.width + i];
+    const float z = ray.oz + t * ray.dz;
+    if (z > top) {
+      // Everything within one node of the ray's node lies below `top`: the ray is clear
+      // until it descends to `top` or travels one node sideways.
+      const float t_side = l.node_cells * ray.inv_speed;
+      const float t_down = (z - top) * ray.inv_down;
+      if (t_side < t_down) {
+        t += t_side;
+        level = std::min(level + 1, kNumLevels - 1);
+        continue;
+      }
+      t += t_down;
+    }
+    --level;
+  }
+  return false;
+}
+
+// Narrows [t0, t1] to where o + t d lies in [lo, hi] (inv_d = 1 / d, finite).
+template <class F>
+PACKET_INLINE void Clip(F o, F inv_d, float lo, float hi, F* t0, F* t1) {
+  const F ta = (lo - o) * inv_d;
+  const F tb = (hi - o) * inv_d;
+  *t0 = Max(*t0, Min(ta, tb));
+  *t1 = Min(*t1, Max(ta, tb));
+}
+
+// data[j[k] * width + i[k]] per lane; neighbouring rays often share the node, and then one
+// load does.
+template <class F>
+PACKET_INLINE F Gather(const float* data, int width, IntLanes<F> i, IntLanes<F> j) {
+  if (!Any((i != i[0]) | (j != j[0]))) {
+    return Splat<F>(data[static_cast<size_t>(j[0]) * width + i[0]]);
+  }
+  F value;
+  for (size_t k = 0; k < sizeof(F) / sizeof(float); ++k) {
+    value[k] = data[static_cast<size_t>(j[k]) * width + i[k]];
+  }
+  return value;
+}
+
+// The traversal of one packet's rays (directions dx, dy, dz in Ray units) in lanes:
+// clipping to the terrain's box, the skip towards the guessed hit, and the first
+// kPacketCells cells; lanes that leave this path finish with the scalar Intersect from
+// where they stopped. Returns the hit depths, 0 where a ray misses. Each lane's result
+// depends on its own ray and t_guess only.
+//
+// The skip: the hit depth t_guess of a pixel to the left is a hint, used only as far as it
+// is provable. At level l every point within reach_l = node_cells / speed of depth from the
+// lane's guessed hit point (its ray at t_guess) lies in the 3 x 3 nodes around the guess's
+// node, so the ray is clear wherever it is also above their top. Going from coarse to fine,
+// each level extends the clear part [.., t) while its reach still covers t. A level whose
+// finer neighbour reaches back as well is passed over: the finer top is nearly always the
+// tighter bound, and the lookup costs more than the rare gain.
+template <class F>
+PACKET_INLINE F TracePacket(const Frame& frame, F dx, F dy, F dz, float t_guess) {
+  using I = IntLanes<F>;
+  constexpr int kN = sizeof(F) / sizeof(float);
+  const F inv_dx = 1.0f / (dx != 0.0f ? dx : Splat<F>(kTiny));
+  const F inv_dy = 1.0f / (dy != 0.0f ? dy : Splat<F>(kTiny));
+  const F inv_down = dz < 0.0f ? -1.0f / dz : Splat<F>(kInfinity);
+  const F inv_speed = Min(Abs(inv_dx), Abs(inv_dy));
+  const F ox = Splat<F>(frame.ox);
+  const F oy = Splat<F>(frame.oy);
+  const F oz = Splat<F>(frame.oz);
+  F t = Splat<F>(0.0f);
+  F t_end = Splat<F>(kInfinity);
+  Clip(ox, inv_dx, 0.0f, static_cast<float>(frame.num_cells_x), &t, &t_end);
+  Clip(oy, inv_dy, 0.0f, static_cast<float>(frame.num_cells_y), &t, &t_end);
+  Clip(oz, 1.0f / (dz != 0.0f ? dz : Splat<F>(kTiny)), frame.min_height, frame.max_height, &t,
+       &t_end);
+  const I enters = t <= t_end;
+  I level = Splat<I>(kNumLevels - 1);  // where a lane that leaves the common path continues
+  I active = enters & (dz < 0.0f) & (t_guess > t);
+  if (Any(active)) {
+    const F gx = Max(ox + t_guess * dx, Splat<F>(0.0f));
+    const F gy = Max(oy + t_guess * dy, Splat<F>(0.0f));
+    for (int l = kNumLevels - 1; l >= 0 && Any(active); --l) {
+      const HeightPyramid::Level& lv = frame.pyramid->level(l);
+      I uses = active;
+      if (l > 0) uses &= t_guess - frame.pyramid->level(l - 1).node_cells * inv_speed > t;
+      if (!Any(uses)) continue;
+      const F reach = lv.node_cells * inv_speed;
+      const I stops = uses & (t_guess - reach > t);
+      level = stops ? Splat<I>(l) : level;
+      active &= ~stops;
+      uses &= ~stops;
+      // Clamped in float: far outside the grid the conversion to int would overflow.
+      const I i = Convert<I>(Min(gx * lv.inv_node_cells, Splat<F>(lv.width - 1.0f)));
+      const I j = Convert<I>(Min(gy * lv.inv_node_cells, Splat<F>(lv.height - 1.0f)));
+      const F top = Gather<F>(lv.top.data(), lv.width, i, j);
+      t = uses ? Max(t, Min((oz - top) * inv_down, t_guess + reach)) : t;
+    }
+  }
+  F t_hit = Splat<F>(0.0f);
+  I resolved = ~enters;
+  if (Any(active)) {
+    // The first cells, as in WalkCells, with the cell indices kept as floats.
+    const float* heights = frame.terrain->heights().data();
+    const int stride = frame.terrain->num_x();
+    const F last_i = Splat<F>(static_cast<float>(frame.num_cells_x - 1));
+    const F last_j = Splat<F>(static_cast<float>(frame.num_cells_y - 1));
+    const F step_i = inv_dx > 0.0f ? Splat<F>(1.0f) : Splat<F>(-1.0f);
+    const F step_j = inv_dy > 0.0f ? Splat<F>(1.0f) : Splat<F>(-1.0f);
+    F ci = Convert<F>(Convert<I>(Max(Min(ox + t * dx, last_i), Splat<F>(0.0f))));
+    F cj = Convert<F>(Convert<I>(Max(Min(oy + t * dy, last_j), Splat<F>(0.0f))));
+    F t_next_i = (ci + Max(step_i, Splat<F>(0.0f)) - ox) * inv_dx;
+    F t_next_j = (cj + Max(step_j, Splat<F>(0.0f)) - oy) * inv_dy;
+    for (int n = 0; n < kPacketCells && Any(active); ++n) {
+      const F t_exit = Min(Min(t_next_i, t_next_j), t_end);
+      const I cell = Convert<I>(cj) * stride + Convert<I>(ci);
+      F h00, h10, h01, h11;
+      for (int k = 0; k < kN; ++k) {
+        const float* corner = heights + cell[k];
+        h00[k] = corner[0];
+        h10[k] = corner[1];
+        h01[k] = corner[stride];
+        h11[k] = corner[stride + 1];
+      }
+      const F ua = ox + t * dx - ci;
+      const F va = oy + t * dy - cj;
+      const F b = h10 - h00;
+      const F c = h01 - h00;
+      const F e = h00 - h10 - h01 + h11;
+      const F C = oz + t * dz - h00 - b * ua - c * va - e * ua * va;
+      const F B = dz - b * dx - c * dy - e * (ua * dy + va * dx);
+      const F s = C > 0.0f ? FirstRoot(-e * dx * dy, B, C) : Splat<F>(0.0f);
+      const I hit = active & (t_exit > t) & (s <= t_exit - t);
+      t_hit = hit ? t + s : t_hit;
+      // Lanes that reach the end of the terrain miss.
+      const I leaves = active & ~hit & (t_exit >= t_end);
+      resolved |= hit | leaves;
+      active &= ~(hit | leaves);
+      const I along_i = active & (t_next_i < t_next_j);
+      const I along_j = active & ~along_i;
+      // The clamp only matters within rounding of the terrain's border.
+      ci = Max(Min(ci + Select(along_i, step_i), last_i), Splat<F>(0.0f));
+      cj = Max(Min(cj + Select(along_j, step_j), last_j), Splat<F>(0.0f));
+      t_next_i += Select(along_i, Abs(inv_dx));
+      t_next_j += Select(along_j, Abs(inv_dy));
+      t = active ? t_exit : t;
+    }
+    level = active ? Splat<I>(-1) : level;
+  }
+  for (int k = 0; k < kN; ++k) {
+    if (resolved[k]) continue;
+    const Ray ray{frame.ox, frame.oy,  frame.oz,  dx[k],       dy[k],
+                  dz[k],    inv_dx[k], inv_dy[k], inv_down[k], inv_speed[k]};
+    float t_lane;
+    t_hit[k] = Intersect(frame, ray, t[k], t_end[k], level[k], &t_lane) ? t_lane : 0.0f;
+  }
+  return t_hit;
+}
+
+// Bilinear samples of texture level `level` at (u[k], v[k]) (texels of that level, centres
+// at integers), clamped to the border texels as Texture::SampleLevel does.
+template <class F>
+PACKET_INLINE F SampleLevel(const Texture& texture, int level, F u, F v) {
+  using I = IntLanes<F>;
+  const int w = texture.width(level);
+  const int h = texture.height(level);
+  // Written so that NaN maps to 0, like Texture's clamp.
+  u = u > 0.0f ? Min(u, Splat<F>(static_cast<float>(w - 1))) : Splat<F>(0.0f);
+  v = v > 0.0f ? Min(v, Splat<F>(static_cast<float>(h - 1))) : Splat<F>(0.0f);
+  const I i0 = Convert<I>(u);
+  const I j0 = Convert<I>(v);
+  const I i1 = Min(i0 + 1, Splat<I>(w - 1));
+  const I j1 = Min(j0 + 1, Splat<I>(h - 1));
+  F p00, p10, p01, p11;
+  for (size_t k = 0; k < sizeof(F) / sizeof(float); ++k) {
+    p00[k] = texture.Texel(level, i0[k], j0[k]);
+    p10[k] = texture.Texel(level, i1[k], j0[k]);
+    p01[k] = texture.Texel(level, i0[k], j1[k]);
+    p11[k] = texture.Texel(level, i1[k], j1[k]);
+  }
+  const F fu = u - Convert<F>(i0);
+  const F fv = v - Convert<F>(j0);
+  const F top = p00 + fu * (p10 - p00);
+  const F bottom = p01 + fu * (p11 - p01);
+  return top + fv * (bottom - top);
+}
+
+// Trilinear samples between levels l0 and l0 + 1, with weight f[k] of the coarser one, at
+// (u[k], v[k]) in level-0 texels from the texture origin.
+template <class F>
+PACKET_INLINE F SampleTrilinear(const Texture& texture, int l0, F f, F u, F v) {
+  const float scale = BitCast<float>(static_cast<uint32_t>(127 - l0) << 23);  // 2^-l0
+  const F fine = SampleLevel(texture, l0, u * scale - 0.5f, v * scale - 0.5f);
+  if (l0 == texture.num_levels() - 1) return fine;
+  const F coarse = SampleLevel(texture, l0 + 1, 0.5f * scale * u - 0.5f, 0.5f * scale * v - 0.5f);
+  return fine + f * (coarse - fine);
+}
+
+// As above with a level per lane. Neighbouring pixels nearly always share their levels;
+// otherwise each lane is sampled alone.
+template <class F>
+PACKET_INLINE F SampleTrilinear(const Texture& texture, IntLanes<F> l0, F f, F u, F v) {
+  if (!Any(l0 != l0[0])) return SampleTrilinear(texture, l0[0], f, u, v);
+  F value;
+  for (size_t k = 0; k < sizeof(F) / sizeof(float); ++k) {
+    value[k] = SampleTrilinear(texture, l0[k], Splat<F>(f[k]), Splat<F>(u[k]), Splat<F>(v[k]))[0];
+  }
+  return value;
+}
+
+// Renders row v in packets of N pixels.
+template <int N>
+PACKET_INLINE void RenderRow(const Frame& frame, int v, uint8_t* out, float* out_depth) {
+  using F = typename Lanes<N>::F;
+  using I = typename Lanes<N>::I;
+  float guess = 0.0f;     // hit depth of the pixel left of the current guess group
+  float last_hit = 0.0f;  // of the previous packet's last pixel
+  for (int u0 = 0; u0 < frame.width; u0 += N) {
+    const size_t k = static_cast<size_t>(v) * frame.row_stride + u0;
+    const F x = Load<F>(&frame.rays_x[k]);
+    const F y = Load<F>(&frame.rays_y[k]);
+    const F dx = frame.rx[0] * x + frame.rx[1] * y + frame.rx[2];
+    const F dy = frame.ry[0] * x + frame.ry[1] * y + frame.ry[2];
+    const F dz = frame.rz[0] * x + frame.rz[1] * y + frame.rz[2];
+    if (u0 == 0) {
+      // No pixel to the left: where the first ray meets the level of the ground below the
+      // camera, which is near the hit over gentle relief. Any guess is only a hint.
+      guess = dz[0] < 0.0f ? (frame.oz - frame.ground_below_camera) / -dz[0] : 0.0f;
+    } else if (u0 % kGuessGroup == 0) {
+      guess = last_hit;
+    }
+    const F t = TracePacket(frame, dx, dy, dz, guess);
+    last_hit = t[N - 1];
+    // Footprint on level ground: depth * sqrt(pixel area on z = 1 / |dz|) (see header).
+    const F raw_level =
+        FastLog2(t * Load<F>(&frame.pixel_scales[k]) * frame.inv_texel) - 0.5f * FastLog2(Abs(dz));
+    // Also maps NaN (a degenerate footprint) to the finest level.
+    const F level = raw_level > 0.0f
+                        ? Min(raw_level, Splat<F>(static_cast<float>(frame.coarsest_level)))
+                        : Splat<F>(0.0f);
+    const I l0 = Min(Convert<I>(level), Splat<I>(std::max(frame.coarsest_level - 1, 0)));
+    const F tu = frame.tex_u + t * dx * frame.texels_per_cell;
+    const F tv = frame.tex_v + t * dy * frame.texels_per_cell;
+    F value = frame.gain * SampleTrilinear(*frame.texture, l0, level - Convert<F>(l0), tu, tv);
+    if (frame.sigma > 0.0f) {
+      F noise;
+      for (int lane = 0; lane < N; ++lane) {
+        const uint64_t pixel = static_cast<uint64_t>(v) * frame.width + u0 + lane;
+        noise[lane] = GaussianFromBits(Mix(frame.noise_key + pixel));
+      }
+      value += frame.sigma * noise;
+    }
+    const I gray = t > 0.0f ? Convert<I>(Min(Max(value, Splat<F>(0.0f)), Splat<F>(255.0f)) + 0.5f)
+                            : Splat<I>(static_cast<int32_t>(frame.background));
+    const auto bytes = Convert<typename Lanes<N>::Bytes>(gray);
+    if (u0 + N <= frame.width) {
+      std::memcpy(out + u0, &bytes, sizeof(bytes));
+      if (out_depth != nullptr) std::memcpy(out_depth + u0, &t, sizeof(t));
+    } else {  // the row's last packet, partly padding
+      for (int lane = 0; u0 + lane < frame.width; ++lane) {
+        out[u0 + lane] = bytes[lane];
+        if (out_depth != nullptr) out_depth[u0 + lane] = t[lane];
+      }
+    }
+  }
+}
+
+void RenderRows4(const Frame& frame, const cv::Range& rows, cv::Mat* image, cv::Mat* depth) {
+  for (int v = rows.start; v < rows.end; ++v) {
+    RenderRow<4>(frame, v, image->ptr<uint8_t>(v),
+                 depth != nullptr ? depth->ptr<float>(v) : nullptr);
+  }
+}
+
+#if PERCH_RENDERER_AVX2
+__attribute__((target("avx2"))) void RenderRows8(const Frame& frame, const cv::Range& rows,
+                                                 cv::Mat* image, cv::Mat* depth) {
+  for (int v = rows.start; v < rows.end; ++v) {
+    RenderRow<8>(frame, v, image->ptr<uint8_t>(v),
+                 depth != nullptr ? depth->ptr<float>(v) : nullptr);
+  }
+}
+#endif
+
+bool CpuHasAvx2() {
+#if PERCH_RENDERER_AVX2
+  return __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
+
 }  // namespace
 
-Renderer::Renderer(const Scene& scene, const core::CameraCalibration& calibration) : scene_(scene) {
+Renderer::Renderer(const Scene& scene, const core::CameraCalibration& calibration, Lanes lanes)
+    : scene_(scene), pyramid_(scene.terrain), eight_lanes_(lanes == Lanes::kAuto && CpuHasAvx2()) {
   const core::CameraModel camera(calibration);
   width_ = camera.width();
   height_ = camera.height();
-  const size_t num_pixels = static_cast<size_t>(width_) * height_;
+  row_stride_ = (width_ + kGuessGroup - 1) / kGuessGroup * kGuessGroup;
   // Normalized coordinates on a grid one pixel larger on every side, for the central
   // differences of the pixel footprints at the border.
   const int grid_w = width_ + 2;
@@ -161,16 +587,19 @@ Renderer::Renderer(const Scene& scene, const core::CameraCalibration& calibratio
       }
     }
   });
-  rays_xy_.resize(2 * num_pixels);
-  pixel_scales_.resize(num_pixels);
+  const size_t num_padded = static_cast<size_t>(row_stride_) * height_;
+  rays_x_.resize(num_padded);
+  rays_y_.resize(num_padded);
+  pixel_scales_.resize(num_padded);
   const auto at = [&](int u, int v) {
     return &xn[2 * (static_cast<size_t>(v + 1) * grid_w + u + 1)];
   };
   for (int v = 0; v < height_; ++v) {
-    for (int u = 0; u < width_; ++u) {
-      const size_t k = static_cast<size_t>(v) * width_ + u;
-      rays_xy_[2 * k] = static_cast<float>(at(u, v)[0]);
-      rays_xy_[2 * k + 1] = static_cast<float>(at(u, v)[1]);
+    for (int padded_u = 0; padded_u < row_stride_; ++padded_u) {
+      const int u = std::min(padded_u, width_ - 1);
+      const size_t k = static_cast<size_t>(v) * row_stride_ + padded_u;
+      rays_x_[k] = static_cast<float>(at(u, v)[0]);
+      rays_y_[k] = static_cast<float>(at(u, v)[1]);
       const int u0 = std::max(u - 1, 0), u1 = std::min(u + 1, width_ - 1);
       const int v0 = std::max(v - 1, 0), v1 = std::min(v + 1, height_ - 1);
       const double du_x = (at(u1, v)[0] - at(u0, v)[0]) / (u1 - u0);
@@ -180,188 +609,54 @@ Renderer::Renderer(const Scene& scene, const core::CameraCalibration& calibratio
       pixel_scales_[k] = static_cast<float>(std::sqrt(std::abs(du_x * dv_y - du_y * dv_x)));
     }
   }
-  inv_cell_ = 1.0 / scene_.terrain.cell_size_m();
-  inv_tile_ = inv_cell_ / kTileCells;
-  inv_block_ = inv_tile_ / kBlockTiles;
-  BuildHierarchy();
-}
-
-void Renderer::BuildHierarchy() {
-  const Heightfield& terrain = scene_.terrain;
-  num_cells_x_ = terrain.num_x() - 1;
-  num_cells_y_ = terrain.num_y() - 1;
-  num_tiles_x_ = (num_cells_x_ + kTileCells - 1) / kTileCells;
-  num_tiles_y_ = (num_cells_y_ + kTileCells - 1) / kTileCells;
-  num_blocks_x_ = (num_tiles_x_ + kBlockTiles - 1) / kBlockTiles;
-  num_blocks_y_ = (num_tiles_y_ + kBlockTiles - 1) / kBlockTiles;
-  // A tile's cells span samples [8 t, 8 t + 8] (shared with the next tile).
-  tile_ranges_.assign(static_cast<size_t>(num_tiles_x_) * num_tiles_y_,
-                      {std::numeric_limits<float>::max(), std::numeric_limits<float>::lowest()});
-  for (int iy = 0; iy < terrain.num_y(); ++iy) {
-    const int ty0 = std::min(iy / kTileCells, num_tiles_y_ - 1);
-    const int ty1 = iy % kTileCells == 0 && iy > 0 ? iy / kTileCells - 1 : ty0;
-    for (int ix = 0; ix < terrain.num_x(); ++ix) {
-      const float h = terrain.At(ix, iy);
-      const int tx0 = std::min(ix / kTileCells, num_tiles_x_ - 1);
-      const int tx1 = ix % kTileCells == 0 && ix > 0 ? ix / kTileCells - 1 : tx0;
-      for (int ty = std::min(ty0, ty1); ty <= std::max(ty0, ty1); ++ty) {
-        for (int tx = std::min(tx0, tx1); tx <= std::max(tx0, tx1); ++tx) {
-          Range& r = tile_ranges_[static_cast<size_t>(ty) * num_tiles_x_ + tx];
-          r.min = std::min(r.min, h);
-          r.max = std::max(r.max, h);
-        }
-      }
-    }
-  }
-  block_ranges_.assign(static_cast<size_t>(num_blocks_x_) * num_blocks_y_,
-                       {std::numeric_limits<float>::max(), std::numeric_limits<float>::lowest()});
-  for (int ty = 0; ty < num_tiles_y_; ++ty) {
-    for (int tx = 0; tx < num_tiles_x_; ++tx) {
-      const Range& t = tile_ranges_[static_cast<size_t>(ty) * num_tiles_x_ + tx];
-      Range& b =
-          block_ranges_[static_cast<size_t>(ty / kBlockTiles) * num_blocks_x_ + tx / kBlockTiles];
-      b.min = std::min(b.min, t.min);
-      b.max = std::max(b.max, t.max);
-    }
-  }
-}
-
-// First root in [t0, t1] of z(t) = h(x(t), y(t)) for the bilinear patch of cell (cx, cy).
-bool Renderer::IntersectCell(int cx, int cy, const Ray& ray, double t0, double t1, Hit* hit) const {
-  const Heightfield& terrain = scene_.terrain;
-  const float* row0 = &terrain.heights()[static_cast<size_t>(cy) * terrain.num_x() + cx];
-  const float* row1 = row0 + terrain.num_x();
-  const double h00 = row0[0];
-  const double h10 = row0[1];
-  const double h01 = row1[0];
-  const double h11 = row1[1];
-  // h = h00 + b u + c v + e u v in cell coordinates u, v in [0, 1]; along the ray
-  // u = ua + du s, v = va + dv s with s = t - t0, so f(s) = z - h = A s^2 + B s + C.
-  const double ua = (ray.ox + t0 * ray.dx - terrain.X(cx)) * inv_cell_;
-  const double va = (ray.oy + t0 * ray.dy - terrain.Y(cy)) * inv_cell_;
-  const double du = ray.dx * inv_cell_;
-  const double dv = ray.dy * inv_cell_;
-  const double b = h10 - h00;
-  const double c = h01 - h00;
-  const double e = h00 - h10 - h01 + h11;
-  const double A = -e * du * dv;
-  const double B = ray.dz - b * du - c * dv - e * (ua * dv + va * du);
-  const double C = ray.oz + t0 * ray.dz - h00 - b * ua - c * va - e * ua * va;
-  double s = 0.0;
-  if (C > 0.0) {
-    // The smallest positive root is 2 C / (sqrt(D) - B) whenever that denominator is
-    // positive, for either sign of A and B (the other root is negative or larger); this
-    // form is also exact when A -> 0.
-    const double discriminant = B * B - 4.0 * A * C;
-    if (discriminant < 0.0) return false;
-    const double denominator = std::sqrt(discriminant) - B;
-    if (!(denominator > 0.0)) return false;
-    s = 2.0 * C / denominator;
-    // The interval comes from slab clipping, which rounding can shift by an ulp; a level
-    // patch (box top, flat ground) has a zero-length interval.
-    if (s > (t1 - t0) + 1e-9 * (1.0 + t1)) return false;
-  }
-  hit->t = t0 + s;
-  hit->x = ray.ox + hit->t * ray.dx;
-  hit->y = ray.oy + hit->t * ray.dy;
-  return true;
-}
-
-bool Renderer::Intersect(const Ray& ray, Hit* hit) const {
-  const Heightfield& terrain = scene_.terrain;
-  double t0 = 0.0;
-  double t1 = kInfinity;
-  if (!ClipToRectangle(ray, terrain.origin_x_m(), terrain.max_x_m(), terrain.origin_y_m(),
-                       terrain.max_y_m(), &t0, &t1) ||
-      !ClipToSlab(ray, scene_.min_height_m, scene_.max_height_m, &t0, &t1)) {
-    return false;
-  }
-  const double gx = terrain.origin_x_m();
-  const double gy = terrain.origin_y_m();
-  const double cell = terrain.cell_size_m();
-  const double tile = cell * kTileCells;
-  const double block = tile * kBlockTiles;
-  const auto visit_cell = [&](int cx, int cy, double ta, double tb) {
-    return IntersectCell(cx, cy, ray, ta, tb, hit);
-  };
-  const auto visit_tile = [&](int tx, int ty, double ta, double tb) {
-    const Range& r = tile_ranges_[static_cast<size_t>(ty) * num_tiles_x_ + tx];
-    if (!ClipToSlab(ray, r.min, r.max, &ta, &tb)) return false;
-    return Walk(ray, gx, gy, cell, inv_cell_, tx * kTileCells,
-                std::min(tx * kTileCells + kTileCells - 1, num_cells_x_ - 1), ty * kTileCells,
-                std::min(ty * kTileCells + kTileCells - 1, num_cells_y_ - 1), ta, tb, visit_cell);
-  };
-  // Sideways travel per unit t along the faster axis.
-  const double speed = std::max(std::abs(ray.dx), std::abs(ray.dy));
-  const auto visit_block = [&](int bx, int by, double ta, double tb) {
-    const Range& r = block_ranges_[static_cast<size_t>(by) * num_blocks_x_ + bx];
-    if (!ClipToSlab(ray, r.min, r.max, &ta, &tb)) return false;
-    // Over smooth ground the ray crosses the block's height range within a few cells; walking
-    // those directly is cheaper than going through the tiles.
-    if ((tb - ta) * speed < kDirectWalkCells * cell) {
-      return Walk(ray, gx, gy, cell, inv_cell_, bx * kBlockTiles * kTileCells,
-                  std::min((bx + 1) * kBlockTiles * kTileCells - 1, num_cells_x_ - 1),
-                  by * kBlockTiles * kTileCells,
-                  std::min((by + 1) * kBlockTiles * kTileCells - 1, num_cells_y_ - 1), ta, tb,
-                  visit_cell);
-    }
-    return Walk(ray, gx, gy, tile, inv_tile_, bx * kBlockTiles,
-                std::min(bx * kBlockTiles + kBlockTiles - 1, num_tiles_x_ - 1), by * kBlockTiles,
-                std::min(by * kBlockTiles + kBlockTiles - 1, num_tiles_y_ - 1), ta, tb, visit_tile);
-  };
-  return Walk(ray, gx, gy, block, inv_block_, 0, num_blocks_x_ - 1, 0, num_blocks_y_ - 1, t0, t1,
-              visit_block);
 }
 
 void Renderer::Render(const core::SE3d& T_world_cam, const RenderOptions& options, cv::Mat* image,
                       cv::Mat* depth) const {
   image->create(height_, width_, CV_8UC1);
   if (depth != nullptr) depth->create(height_, width_, CV_32FC1);
-  // Plain locals, so the compiler keeps the rotation in registers across the stores.
-  const Eigen::Matrix3d R_world_cam = T_world_cam.rotationMatrix();
-  const double r00 = R_world_cam(0, 0), r01 = R_world_cam(0, 1), r02 = R_world_cam(0, 2);
-  const double r10 = R_world_cam(1, 0), r11 = R_world_cam(1, 1), r12 = R_world_cam(1, 2);
-  const double r20 = R_world_cam(2, 0), r21 = R_world_cam(2, 1), r22 = R_world_cam(2, 2);
-  const Eigen::Vector3d& p = T_world_cam.translation();
+  const Heightfield& terrain = scene_.terrain;
   const Texture& texture = scene_.texture;
-  const float inv_texel = static_cast<float>(1.0 / texture.texel_size_m());
-  const uint64_t frame_key =
-      Mix(options.noise_seed ^ Mix(static_cast<uint64_t>(options.frame_index)));
-  const float gain = static_cast<float>(options.gain);
-  const float sigma = static_cast<float>(options.noise_sigma_gray);
+  const double inv_cell = 1.0 / terrain.cell_size_m();
+  const Eigen::Matrix3d R_world_cam = T_world_cam.rotationMatrix();
+  const Eigen::Vector3d& p = T_world_cam.translation();
+  Frame frame;
+  frame.terrain = &terrain;
+  frame.pyramid = &pyramid_;
+  frame.texture = &texture;
+  frame.num_cells_x = terrain.num_x() - 1;
+  frame.num_cells_y = terrain.num_y() - 1;
+  frame.min_height = scene_.min_height_m - kSlabMargin;
+  frame.max_height = scene_.max_height_m + kSlabMargin;
+  for (int c = 0; c < 3; ++c) {
+    frame.rx[c] = static_cast<float>(R_world_cam(0, c) * inv_cell);
+    frame.ry[c] = static_cast<float>(R_world_cam(1, c) * inv_cell);
+    frame.rz[c] = static_cast<float>(R_world_cam(2, c));
+  }
+  frame.ox = static_cast<float>((p.x() - terrain.origin_x_m()) * inv_cell);
+  frame.oy = static_cast<float>((p.y() - terrain.origin_y_m()) * inv_cell);
+  frame.oz = static_cast<float>(p.z());
+  const double inv_texel = 1.0 / texture.texel_size_m();
+  frame.tex_u = static_cast<float>((p.x() - texture.origin_x_m()) * inv_texel);
+  frame.tex_v = static_cast<float>((p.y() - texture.origin_y_m()) * inv_texel);
+  frame.texels_per_cell = static_cast<float>(terrain.cell_size_m() * inv_texel);
+  frame.inv_texel = static_cast<float>(inv_texel);
+  frame.coarsest_level = texture.num_levels() - 1;
+  frame.noise_key = Mix(options.noise_seed ^ Mix(static_cast<uint64_t>(options.frame_index)));
+  frame.gain = static_cast<float>(options.gain);
+  frame.sigma = static_cast<float>(options.noise_sigma_gray);
+  frame.background = options.background;
+  frame.ground_below_camera = static_cast<float>(terrain.Height(p.x(), p.y()));
+  frame.width = width_;
+  frame.row_stride = row_stride_;
+  frame.rays_x = rays_x_.data();
+  frame.rays_y = rays_y_.data();
+  frame.pixel_scales = pixel_scales_.data();
   cv::parallel_for_(cv::Range(0, height_), [&](const cv::Range& rows) {
-    Ray ray;
-    ray.ox = p.x();
-    ray.oy = p.y();
-    ray.oz = p.z();
-    for (int v = rows.start; v < rows.end; ++v) {
-      uint8_t* out = image->ptr<uint8_t>(v);
-      float* out_depth = depth != nullptr ? depth->ptr<float>(v) : nullptr;
-      for (int u = 0; u < width_; ++u) {
-        const size_t k = static_cast<size_t>(v) * width_ + u;
-        const double x = rays_xy_[2 * k];
-        const double y = rays_xy_[2 * k + 1];
-        ray.dx = r00 * x + r01 * y + r02;
-        ray.dy = r10 * x + r11 * y + r12;
-        ray.dz = r20 * x + r21 * y + r22;
-        ray.inv_dx = SafeInverse(ray.dx);
-        ray.inv_dy = SafeInverse(ray.dy);
-        ray.inv_dz = SafeInverse(ray.dz);
-        Hit hit;
-        if (!Intersect(ray, &hit)) {
-          out[u] = options.background;
-          if (out_depth != nullptr) out_depth[u] = 0.0f;
-          continue;
-        }
-        // Footprint on level ground: depth * sqrt(pixel area on z = 1 / |dz|) (see header).
-        const float level = FastLog2(static_cast<float>(hit.t) * pixel_scales_[k] * inv_texel) -
-                            0.5f * FastLog2(static_cast<float>(std::abs(ray.dz)));
-        float value = gain * texture.SampleAtLevel(hit.x, hit.y, level);
-        if (sigma > 0.0f) value += sigma * GaussianFromBits(Mix(frame_key + k));
-        out[u] = static_cast<uint8_t>(std::clamp(value, 0.0f, 255.0f) + 0.5f);
-        if (out_depth != nullptr) out_depth[u] = static_cast<float>(hit.t);
-      }
-    }
+#if PERCH_RENDERER_AVX2
+    if (eight_lanes_) return RenderRows8(frame, rows, image, depth);
+#endif
+    RenderRows4(frame, rows, image, depth);
   });
 }
 

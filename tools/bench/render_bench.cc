@@ -76,6 +76,34 @@ BENCHMARK(BM_RenderStereoPair)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+// The cost per ray on one core at `range(0)` m, which a loaded machine distorts less than the
+// two-thread rate above; range(1) = 1 forces the four-lane packets of CPUs without AVX2.
+void BM_RenderOneThread(benchmark::State& state) {
+  const Renderer renderer(DefaultScene(), Camera(),
+                          state.range(1) == 1 ? Renderer::Lanes::kFour : Renderer::Lanes::kAuto);
+  const double altitude_m = static_cast<double>(state.range(0));
+  RenderOptions options;
+  options.noise_sigma_gray = 2.0;
+  const int previous_threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  cv::Mat image;
+  int frame = 0;
+  for (auto _ : state) {
+    options.frame_index = frame;
+    renderer.Render(Pose(altitude_m, frame++), options, &image);
+    benchmark::DoNotOptimize(image.data);
+  }
+  cv::setNumThreads(previous_threads);
+  state.counters["s_per_ray"] = benchmark::Counter(
+      static_cast<double>(kWidth) * kHeight * static_cast<double>(state.iterations()),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_RenderOneThread)
+    ->Args({10, 0})
+    ->Args({10, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 void BM_RenderWithDepth(benchmark::State& state) {
   const Renderer renderer(DefaultScene(), Camera());
   cv::Mat image, depth;
