@@ -52,7 +52,7 @@ mapping:
     lr_max_diff: 1
     min_range_m: 0.3
     max_range_m: 20.0
-    voxel_size_m: 0.0
+    voxel_size_m: 0.0          # every point: 5 cm voxels cost recall (0.38 -> 0.29)
     pixel_stride: 1
   voxel_map:
     voxel_size_m: 0.05

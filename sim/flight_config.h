@@ -21,7 +21,7 @@ enum class YawMode { kAlongTrack, kFixed };
 // the last lane the pattern is flown back in reverse, as often as the time allows.
 struct LawnmowerConfig {
   double lane_length = 40.0;
-  double lane_spacing = 8.0;
+  double lane_spacing = 4.0;
   int lanes = 5;
 
   template <class V>
@@ -58,8 +58,8 @@ struct SpiralConfig {
 struct FlightConfig {
   double duration_s = 90.0;
   std::vector<double> start = {0.0, 0.0};  // [x, y]; the scene keeps the origin clear
-  double altitude = 10.0;
-  double start_altitude = 10.0;
+  double altitude = 5.0;                   // low enough for stereo landing maps (docs/mapping.md)
+  double start_altitude = 5.0;
   double descent_altitude = 4.0;
   double speed = 2.5;
   double vertical_speed = 1.0;

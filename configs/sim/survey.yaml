@@ -1,4 +1,4 @@
-# Default `perch simulate` scenario: a 90 s lawn-mower survey at 10 m over the default
+# Default `perch simulate` scenario: a 90 s lawn-mower survey at 5 m over the default
 # 60 x 60 m scene, EuRoC-like stereo + IMU, no faults. Keys left out keep their built-in
 # defaults (sim/flight_config.h, sim/scene_config.h); `scenario.yaml` in the output folder
 # lists every key with the value used.
@@ -10,8 +10,10 @@ scene:
 flight:
   duration_s: 90.0
   start: [0.0, 0.0]        # the scene keeps the origin clear of obstacles
-  altitude: 10.0
-  start_altitude: 10.0     # already in the air
+  # Low enough for landing maps: the 11 cm stereo baseline gives 6 px of disparity at
+  # half resolution from 5 m, 2.5 px from 10 m (docs/mapping.md).
+  altitude: 5.0
+  start_altitude: 5.0      # already in the air
   descent_altitude: 4.0
   speed: 2.5
   vertical_speed: 1.0
@@ -23,7 +25,7 @@ flight:
   heading_deg: 0.0
   lawnmower:
     lane_length: 40.0
-    lane_spacing: 8.0      # half the 16 m image footprint across the track at 10 m
+    lane_spacing: 4.0      # half the 8 m image footprint across the track at 5 m
     lanes: 5
   yaw_mode: along_track
   max_yaw_rate_deg_s: 45.0

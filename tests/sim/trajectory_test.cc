@@ -157,6 +157,7 @@ TEST(PlanFlightTest, SpiralStaysInItsAnnulus) {
 
 TEST(PlanFlightTest, RejectsPlansThatDoNotFitOrTiltTooMuch) {
   FlightConfig config = SurveyConfig();
+  config.altitude = 10.0;
   config.duration_s = 12.0;  // hovers 5 s + climb 9 s
   EXPECT_THROW(PlanFlight(config), core::DegenerateInputError);
 
