@@ -1,6 +1,6 @@
 // `perch run` on the real EuRoC excerpt (V1_01_easy_micro: 95 stereo frames while the MAV
-// sits on the ground, rotors spinning): every frame tracked, and the estimate within 2 cm
-// and 0.5 deg of the ground truth after SE(3) alignment.
+// sits on the ground, rotors spinning): every frame tracked, the estimate within 2 cm and
+// 0.5 deg of the ground truth after SE(3) alignment, and a map built.
 
 #include <gtest/gtest.h>
 
@@ -31,6 +31,8 @@ void ExpectStillMavTracked(const std::string& pipeline) {
   EXPECT_EQ(counters["frames"], 95);
   EXPECT_EQ(counters["tracking_status"].value("tracking", 0), 94) << counters.dump();
   EXPECT_TRUE(counters["backend_rejections"].empty()) << counters.dump();
+  EXPECT_GT(report["map"]["voxels"].get<int64_t>(), 1000) << report["map"].dump();
+  EXPECT_TRUE(fs::exists(out / "landing.png"));
   for (const char* trajectory : {"keyframes", "frames"}) {
     const nlohmann::json& m = report["metrics"][trajectory];
     EXPECT_LT(m["ate_translation_rmse_m"].get<double>(), 0.02) << pipeline << " " << trajectory;
@@ -53,6 +55,10 @@ TEST(RunEurocDataTest, RefusesANonEmptyOutputFolder) {
   EXPECT_TRUE(fs::exists(out / "notes.txt"));
 }
 TEST(RunEurocDataTest, VioTracksTheStillMav) { ExpectStillMavTracked("vio"); }
+
+// ICP runs on the real clouds too (EuRoC looks forward, so the landing map means little);
+// the map outputs are written.
+TEST(RunEurocDataTest, VioIcpTracksTheStillMavAndWritesTheMap) { ExpectStillMavTracked("vio_icp"); }
 
 }  // namespace
 }  // namespace perch::tools
