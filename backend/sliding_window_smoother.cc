@@ -3,12 +3,12 @@
 #include <algorithm>
 #include <chrono>
 
+#include "core/stopwatch.h"
+
 namespace perch::backend {
 namespace {
 
-double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
+using core::SecondsSince;
 
 }  // namespace
 

@@ -1,7 +1,6 @@
 #include "mapping/elevation_grid.h"
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -12,6 +11,7 @@
 #include "core/atomic_file.h"
 #include "core/config.h"
 #include "core/error.h"
+#include "core/image_io.h"
 
 namespace perch::mapping {
 
@@ -150,15 +150,6 @@ struct Header {
   void Validate() const {}
 };
 
-void WriteImage(const std::filesystem::path& path, const cv::Mat& image) {
-  std::vector<uint8_t> buffer;
-  if (!cv::imencode(path.extension().string(), image, buffer)) {
-    throw core::OutputError(path.string() + ": cannot encode the image");
-  }
-  core::WriteFileAtomic(
-      path, std::string_view(reinterpret_cast<const char*>(buffer.data()), buffer.size()));
-}
-
 template <class Value>
 cv::Mat FloatImage(const ElevationGrid& grid, Value value) {
   cv::Mat image(grid.num_y(), grid.num_x(), CV_32F);
@@ -196,11 +187,14 @@ void WriteElevationGrid(const ElevationGrid& grid, const std::filesystem::path& 
   const bool any = lo <= hi;
   header.height_offset_m = any ? std::floor(lo * 1000.0) / 1000.0 : 0.0;
   const FileNames& files = header.files;
-  WriteImage(dir / files.height, FloatImage(grid, [](const ElevationCell& c) { return c.mean_m; }));
-  WriteImage(dir / files.variance,
-             FloatImage(grid, [](const ElevationCell& c) { return c.variance_m2(); }));
-  WriteImage(dir / files.min, FloatImage(grid, [](const ElevationCell& c) { return c.min_m; }));
-  WriteImage(dir / files.max, FloatImage(grid, [](const ElevationCell& c) { return c.max_m; }));
+  core::WriteImageAtomic(dir / files.height,
+                         FloatImage(grid, [](const ElevationCell& c) { return c.mean_m; }));
+  core::WriteImageAtomic(dir / files.variance,
+                         FloatImage(grid, [](const ElevationCell& c) { return c.variance_m2(); }));
+  core::WriteImageAtomic(dir / files.min,
+                         FloatImage(grid, [](const ElevationCell& c) { return c.min_m; }));
+  core::WriteImageAtomic(dir / files.max,
+                         FloatImage(grid, [](const ElevationCell& c) { return c.max_m; }));
   cv::Mat count(grid.num_y(), grid.num_x(), CV_16U);
   cv::Mat height_mm(grid.num_y(), grid.num_x(), CV_16U);
   cv::Mat normalized(grid.num_y(), grid.num_x(), CV_8U);
@@ -216,8 +210,8 @@ void WriteElevationGrid(const ElevationGrid& grid, const std::filesystem::path& 
           c.observed() ? static_cast<uint8_t>(std::lround(255.0 * (c.mean_m - lo) / range)) : 0;
     }
   }
-  WriteImage(dir / files.count, count);
-  WriteImage(dir / files.height_mm, height_mm);
+  core::WriteImageAtomic(dir / files.count, count);
+  core::WriteImageAtomic(dir / files.height_mm, height_mm);
   cv::Mat preview;
   cv::applyColorMap(normalized, preview, cv::COLORMAP_TURBO);
   for (int iy = 0; iy < grid.num_y(); ++iy) {
@@ -226,7 +220,7 @@ void WriteElevationGrid(const ElevationGrid& grid, const std::filesystem::path& 
     }
   }
   cv::flip(preview, preview, 0);  // +y up
-  WriteImage(dir / files.preview, preview);
+  core::WriteImageAtomic(dir / files.preview, preview);
   core::WriteFileAtomic(dir / "elevation.yaml",
                         "# Elevation grid (perch mapping/elevation_grid.h). Cell (ix, iy) is "
                         "image column ix, row iy,\n# centred at origin + (ix, iy) * "

@@ -1,14 +1,13 @@
 #include "mapping/raster_image.h"
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
 
-#include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/image_io.h"
 
 namespace perch::mapping {
 namespace {
@@ -82,12 +81,7 @@ void RgbImage::DrawText(const std::string& text, const Eigen::Vector2d& bottom_l
 
 void RgbImage::WritePng(const std::filesystem::path& path) const {
   const cv::Mat image(height_, width_, CV_8UC3, const_cast<uint8_t*>(bgr_.data()));
-  std::vector<uint8_t> buffer;
-  if (!cv::imencode(".png", image, buffer)) {
-    throw core::OutputError(path.string() + ": cannot encode the PNG image");
-  }
-  core::WriteFileAtomic(
-      path, std::string_view(reinterpret_cast<const char*>(buffer.data()), buffer.size()));
+  core::WriteImageAtomic(path, image);
 }
 
 }  // namespace perch::mapping

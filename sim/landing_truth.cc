@@ -11,6 +11,7 @@
 #include "core/atomic_file.h"
 #include "core/config.h"
 #include "core/error.h"
+#include "core/image_io.h"
 
 namespace perch::sim {
 namespace {
@@ -142,15 +143,6 @@ struct Header {
   }
 };
 
-void WriteImage(const std::filesystem::path& path, const cv::Mat& image) {
-  std::vector<uint8_t> buffer;
-  if (!cv::imencode(path.extension().string(), image, buffer)) {
-    throw core::OutputError(path.string() + ": cannot encode the image");
-  }
-  core::WriteFileAtomic(
-      path, std::string_view(reinterpret_cast<const char*>(buffer.data()), buffer.size()));
-}
-
 cv::Mat FloatImage(const LandingTruth& truth, const std::vector<float>& values) {
   return cv::Mat(truth.num_y, truth.num_x, CV_32F, const_cast<float*>(values.data())).clone();
 }
@@ -242,22 +234,23 @@ void WriteLandingTruth(const LandingTruth& truth, const std::filesystem::path& d
   }
   const FileNames& files = header.files;
   const LandingTruthConfig& c = truth.config;
-  WriteImage(dir / files.height, FloatImage(truth, truth.height_m));
-  WriteImage(dir / files.slope_deg, FloatImage(truth, truth.slope_deg));
-  WriteImage(dir / files.roughness_m, FloatImage(truth, truth.roughness_m));
-  WriteImage(dir / files.step_m, FloatImage(truth, truth.step_m));
+  core::WriteImageAtomic(dir / files.height, FloatImage(truth, truth.height_m));
+  core::WriteImageAtomic(dir / files.slope_deg, FloatImage(truth, truth.slope_deg));
+  core::WriteImageAtomic(dir / files.roughness_m, FloatImage(truth, truth.roughness_m));
+  core::WriteImageAtomic(dir / files.step_m, FloatImage(truth, truth.step_m));
   cv::Mat height_mm(truth.num_y, truth.num_x, CV_16U);
   for (size_t i = 0; i < truth.height_m.size(); ++i) {
     height_mm.ptr<uint16_t>()[i] =
         static_cast<uint16_t>(std::lround((truth.height_m[i] - header.height_offset_m) * 1000.0));
   }
-  WriteImage(dir / files.height_mm, height_mm);
+  core::WriteImageAtomic(dir / files.height_mm, height_mm);
   cv::Mat safe(truth.num_y, truth.num_x, CV_8U);
   for (size_t i = 0; i < truth.safe.size(); ++i) safe.data[i] = truth.safe[i] ? 255 : 0;
-  WriteImage(dir / files.safe, safe);
-  WriteImage(dir / files.slope_ok, Mask(truth, truth.slope_deg, c.max_slope_deg));
-  WriteImage(dir / files.roughness_ok, Mask(truth, truth.roughness_m, c.max_roughness_m));
-  WriteImage(dir / files.step_ok, Mask(truth, truth.step_m, c.max_step_m));
+  core::WriteImageAtomic(dir / files.safe, safe);
+  core::WriteImageAtomic(dir / files.slope_ok, Mask(truth, truth.slope_deg, c.max_slope_deg));
+  core::WriteImageAtomic(dir / files.roughness_ok,
+                         Mask(truth, truth.roughness_m, c.max_roughness_m));
+  core::WriteImageAtomic(dir / files.step_ok, Mask(truth, truth.step_m, c.max_step_m));
   core::WriteFileAtomic(dir / "landing_truth.yaml",
                         "# Ground-truth landing map (perch sim/landing_truth.h). Cell (ix, iy) "
                         "is image column ix, row iy,\n# centred at origin + (ix, iy) * "

@@ -7,7 +7,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -51,12 +50,6 @@ struct EstimateResult {
   std::optional<core::RelativeErrors> rpe;  // needs ground-truth orientations
   core::DriftTable drift;
 };
-
-std::string Format(const char* format, double value) {
-  char text[64];
-  std::snprintf(text, sizeof(text), format, value);
-  return text;
-}
 
 std::string Short(double value) { return Format("%.4g", value); }
 

@@ -43,12 +43,6 @@ std::string Number(double value) {
   return std::string(buffer, result.ptr);
 }
 
-std::string Fixed(double value, int decimals) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.*f", decimals, value);
-  return buffer;
-}
-
 std::string Scientific(double value) {
   char buffer[64];
   std::snprintf(buffer, sizeof(buffer), "%.4e", value);

@@ -5,7 +5,6 @@
 // reports precision and recall of "safe" against the simulator's truth. Every input is
 // read and checked before any output is written.
 
-#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -39,12 +38,6 @@ struct LandingOptions {
   std::string trajectory_path;
   std::string truth_dir;
 };
-
-std::string Format(const char* format, double value) {
-  char text[64];
-  std::snprintf(text, sizeof(text), format, value);
-  return text;
-}
 
 void PrintSummary(std::ostream& out, const landing::LandingMap& map, size_t num_points) {
   const double cell_area = map.cell_size_m * map.cell_size_m;

@@ -2,14 +2,14 @@
 
 #include <chrono>
 
+#include "core/stopwatch.h"
+
 namespace perch::tools {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double MsSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
+using core::MsSince;
 
 }  // namespace
 

@@ -10,6 +10,7 @@
 #include "core/imu_segment.h"
 #include "core/lie.h"
 #include "core/stereo_rectifier.h"
+#include "core/stopwatch.h"
 #include "core/time.h"
 #include "mapping/dense_stereo.h"
 
@@ -18,13 +19,11 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double MsSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
+using core::MsSince;
 
 // The rig the backend models observations with: the frontend's rectified cameras.
-core::StereoRigCalibration RectifiedRig(const core::StereoRigCalibration& rig) {
-  const core::StereoRectifier rectifier(rig);
+core::StereoRigCalibration RectifiedRig(const core::StereoRigCalibration& rig,
+                                        const core::StereoRectifier& rectifier) {
   core::StereoRigCalibration rectified = rig;
   rectified.left = rectifier.rectified_left();
   rectified.right = rectifier.rectified_right();
@@ -52,7 +51,7 @@ Pipeline::Pipeline(const PipelineConfig& config, const core::StereoRigCalibratio
       rectifier_(std::make_unique<core::StereoRectifier>(rig)),
       T_body_cam_(rectifier_->rectified_left().T_body_cam),
       frontend_(config.frontend, rig),
-      window_(config.backend, RectifiedRig(rig)) {
+      window_(config.backend, RectifiedRig(rig, *rectifier_)) {
   if (config_.needs_dense_stereo()) {
     dense_stereo_ = std::make_unique<mapping::DenseStereo>(
         config_.mapping.dense_stereo,
@@ -234,7 +233,7 @@ void Pipeline::Finish() {
 
 void Pipeline::RunBatch() {
   const Clock::time_point start = Clock::now();
-  backend::BatchSmoother batch(config_.backend, RectifiedRig(rig_));
+  backend::BatchSmoother batch(config_.backend, RectifiedRig(rig_, *rectifier_));
   for (const backend::KeyframeInput& input : accepted_inputs_) {
     const auto estimate = estimates_.find(input.t_ns);
     batch.AddKeyframe(input, estimate == estimates_.end()

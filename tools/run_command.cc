@@ -22,7 +22,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -38,6 +37,7 @@
 #include "core/error.h"
 #include "core/euroc_dataset.h"
 #include "core/stereo_image_loader.h"
+#include "core/stopwatch.h"
 #include "core/time.h"
 #include "core/trajectory_io.h"
 #include "tools/command.h"
@@ -80,15 +80,7 @@ constexpr const char* kOutputs[] = {"trajectory_frames.tum",
                                     "landing_sites.json",
                                     "landing_map.ply"};
 
-double SecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-std::string Fixed(double value, int digits) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, value);
-  return buffer;
-}
+using core::SecondsSince;
 
 // Refuses a non-empty folder unless `force`; with it, removes an earlier run's outputs.
 void PrepareOutput(const fs::path& dir, bool force) {

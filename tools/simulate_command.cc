@@ -14,6 +14,7 @@
 
 #include "core/config.h"
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "sim/flight_config.h"
 #include "sim/simulation.h"
 #include "sim/trajectory.h"
@@ -36,9 +37,7 @@ struct SimulateOptions {
   bool quiet = false;
 };
 
-double SecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
+using core::SecondsSince;
 
 sim::SimulationConfig LoadConfig(const SimulateOptions& options) {
   sim::SimulationConfig config;

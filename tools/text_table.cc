@@ -1,8 +1,21 @@
 #include "tools/text_table.h"
 
 #include <algorithm>
+#include <cstdio>
 
 namespace perch::tools {
+
+std::string Format(const char* format, double value) {
+  char text[64];
+  std::snprintf(text, sizeof(text), format, value);
+  return text;
+}
+
+std::string Fixed(double value, int decimals) {
+  char text[64];
+  std::snprintf(text, sizeof(text), "%.*f", decimals, value);
+  return text;
+}
 
 TextTable::TextTable(std::vector<std::string> header, std::string align)
     : align_(std::move(align)) {

@@ -7,6 +7,10 @@
 
 namespace perch::tools {
 
+// printf-style formatting of one number, e.g. Format("%.3f", x); Fixed(x, 3) is the same.
+std::string Format(const char* format, double value);
+std::string Fixed(double value, int decimals);
+
 class TextTable {
  public:
   // `align` has one letter per column, 'l' or 'r' (numbers right-aligned so their digits

@@ -3,11 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/image_io.h"
 
 namespace perch::tools {
 namespace {
@@ -294,12 +293,7 @@ void WriteTrajectoryPlot(const TrajectoryPlot& plot, const std::filesystem::path
   DrawLegend(&image, plot, 70);
   DrawTopView(&image, plot, cv::Rect(110, 140, 640, 620));
   DrawErrorPanel(&image, plot, cv::Rect(930, 140, 840, 620));
-  std::vector<uchar> png;
-  if (!cv::imencode(".png", image, png)) {
-    throw core::OutputError("cannot encode the plot " + png_path.string() + " as PNG");
-  }
-  core::WriteFileAtomic(png_path,
-                        std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+  core::WriteImageAtomic(png_path, image);
 }
 
 }  // namespace perch::tools

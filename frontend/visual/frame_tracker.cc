@@ -4,13 +4,12 @@
 #include <chrono>
 #include <cmath>
 
+#include "core/stopwatch.h"
+
 namespace perch::frontend {
 namespace {
 
-double MsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-      .count();
-}
+using core::MsSince;
 
 }  // namespace
 

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "core/time.h"
 #include "frontend/visual/map_maintenance.h"
 
@@ -15,9 +16,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double MsSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
+using core::MsSince;
 
 double Median(std::vector<double> values) {
   if (values.empty()) return 0.0;
