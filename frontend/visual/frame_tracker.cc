@@ -35,7 +35,13 @@ std::vector<Eigen::Vector3d> FrameTracker::AlignmentPoints(const Frame& last,
     const double distance = (T_cam_world * landmark->p_world).norm();
     points.push_back(camera_.Bearing(tracked.feature.uv_px) * distance);
   }
-  return points;
+  // An even stride through the features, which come ordered by grid cell, keeps the
+  // points spread over the image.
+  const size_t max_points = static_cast<size_t>(config_.sparse_alignment.max_points);
+  if (max_points == 0 || points.size() <= max_points) return points;
+  std::vector<Eigen::Vector3d> spread(max_points);
+  for (size_t k = 0; k < max_points; ++k) spread[k] = points[k * points.size() / max_points];
+  return spread;
 }
 
 std::vector<std::vector<uint64_t>> FrameTracker::ProjectMap(const core::SE3d& T_cam_world,
@@ -101,10 +107,15 @@ std::vector<FrameTracker::Aligned> FrameTracker::AlignFeatures(const core::SE3d&
                                                                LocalMap* map,
                                                                TrackingOutcome* outcome) const {
   constexpr size_t kTriesPerCell = 3;
+  std::vector<std::vector<uint64_t>> cells = ProjectMap(T_world_cam.inverse(), *map);
+  cells.erase(std::remove_if(cells.begin(), cells.end(), [](const auto& c) { return c.empty(); }),
+              cells.end());
+  // Beyond the cap, an even stride through the cells (row-major) keeps the whole image.
+  const size_t cap = static_cast<size_t>(config_.tracking.max_reprojected_features);
+  const size_t tried = std::min(cells.size(), cap);
   std::vector<Aligned> aligned;
-  for (const std::vector<uint64_t>& cell : ProjectMap(T_world_cam.inverse(), *map)) {
-    if (cell.empty()) continue;
-    if (outcome->reprojected >= config_.tracking.max_reprojected_features) break;
+  for (size_t c = 0; c < tried; ++c) {
+    const std::vector<uint64_t>& cell = cells[c * cells.size() / tried];
     ++outcome->reprojected;
     for (size_t i = 0; i < std::min(cell.size(), kTriesPerCell); ++i) {
       Landmark* landmark = map->FindLandmark(cell[i]);

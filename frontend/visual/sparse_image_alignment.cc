@@ -70,6 +70,8 @@ SparseImageAlignment::Evaluation SparseImageAlignment::Evaluate(
   const size_t n = offsets_.size();
   const double half = 0.5 * config_.patch_size_px;
   Evaluation evaluation;
+  evaluation.residuals.reserve(p_ref.size() * n);
+  evaluation.pixels.reserve(p_ref.size() * n);
   for (size_t i = 0; i < p_ref.size(); ++i) {
     if (!patches.valid[i]) continue;
     const Eigen::Vector3d p_cur = T_cur_ref * p_ref[i];
@@ -96,16 +98,20 @@ double SparseImageAlignment::MeanCost(const Evaluation& evaluation, double scale
 SparseImageAlignment::Jacobian SparseImageAlignment::Step(const Evaluation& evaluation,
                                                           const LevelPatches& patches,
                                                           double scale) const {
-  Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
-  Jacobian g = Jacobian::Zero();
-  for (size_t j = 0; j < evaluation.residuals.size(); ++j) {
-    const double r = evaluation.residuals[j];
-    const double w = RobustWeight(config_.robust, r / scale);
-    const Jacobian& J = patches.jacobians[evaluation.pixels[j]];
-    H.selfadjointView<Eigen::Upper>().rankUpdate(J, w);
-    g += w * r * J;
+  // The IRLS normal equations H = sum w J J^T, g = sum w r J as one matrix product over
+  // the sqrt(w)-scaled Jacobians: a per-pixel 6x6 rank update took 3x as long.
+  const Eigen::Index m = static_cast<Eigen::Index>(evaluation.residuals.size());
+  Eigen::Matrix<double, 6, Eigen::Dynamic> scaled(6, m);
+  Eigen::VectorXd scaled_residuals(m);
+  for (Eigen::Index j = 0; j < m; ++j) {
+    const double r = evaluation.residuals[static_cast<size_t>(j)];
+    const double sqrt_w = std::sqrt(RobustWeight(config_.robust, r / scale));
+    scaled.col(j) = sqrt_w * patches.jacobians[evaluation.pixels[static_cast<size_t>(j)]];
+    scaled_residuals(j) = sqrt_w * r;
   }
-  return H.selfadjointView<Eigen::Upper>().ldlt().solve(g);
+  const Eigen::Matrix<double, 6, 6> H = scaled * scaled.transpose();
+  const Jacobian g = scaled * scaled_residuals;
+  return H.ldlt().solve(g);
 }
 
 bool SparseImageAlignment::AlignLevel(const ImagePyramid& ref, const ImagePyramid& cur, int level,

@@ -35,6 +35,8 @@ void SparseAlignmentConfig::Validate() const {
   RequirePositive("min_update_norm", min_update_norm);
   RequirePositive("min_residual_scale", min_residual_scale);
   Require(min_points >= 6, "min_points", "at least 6 (the pose has 6 unknowns)", min_points);
+  Require(max_points == 0 || max_points >= min_points, "max_points", "0 or at least min_points",
+          max_points);
   core::ValidateSection("robust", robust);
 }
 

@@ -34,6 +34,9 @@ struct SparseAlignmentConfig {
   double min_update_norm = 1e-5;    // |dxi| below which a level has converged
   double min_residual_scale = 2.0;  // floor of the robust scale [grey levels]
   int min_points = 10;
+  // Tracked features spread evenly beyond this many are not used (0: all): the alignment
+  // only seeds feature alignment, and its cost grows with the points.
+  int max_points = 120;
   RobustLossConfig robust{RobustLoss::kTukey, 4.685};
 
   template <class V>
@@ -45,6 +48,7 @@ struct SparseAlignmentConfig {
     v("min_update_norm", min_update_norm);
     v("min_residual_scale", min_residual_scale);
     v("min_points", min_points);
+    v("max_points", max_points);
     v("robust", robust);
   }
   void Validate() const;

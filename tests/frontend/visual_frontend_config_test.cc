@@ -51,6 +51,11 @@ TEST(VisualFrontendConfigTest, CrossSectionBounds) {
   EXPECT_NO_THROW(config.Validate());
   config.detector.levels = 4;
   EXPECT_THROW(config.Validate(), core::ConfigValueError);
+  config.detector.levels = 3;
+  config.sparse_alignment.max_points = 5;  // fewer than min_points (10)
+  EXPECT_THROW(config.Validate(), core::ConfigValueError);
+  config.sparse_alignment.max_points = 0;  // all
+  EXPECT_NO_THROW(config.Validate());
 }
 
 }  // namespace

@@ -90,6 +90,36 @@ TEST_F(VisualFrontendTest, TracksASyntheticFlight) {
   EXPECT_GE(keyframes, 3);
 }
 
+// With fewer reprojection tries than occupied grid cells, the tried cells still cover the
+// whole image (not only its top rows).
+TEST_F(VisualFrontendTest, ReprojectionCapKeepsTheWholeImage) {
+  VisualFrontendConfig config;
+  config.tracking.max_reprojected_features = 60;
+  VisualFrontend frontend(config, camera_);
+  frontend.SetInitialPose(FlightPose(0));
+  int checked = 0;
+  for (int i = 0; i < 40; ++i) {
+    const core::SE3d truth = FlightPose(i);
+    const core::SE3d previous = FlightPose(i - 1);
+    const FrameResult result = Process(&frontend, i, truth, i > 0 ? &previous : nullptr);
+    ASSERT_NE(result.status, TrackingStatus::kLost) << i;
+    if (i == 0 || !result.observations.has_value()) continue;
+    std::set<uint64_t> fresh;
+    for (const core::NewLandmark& landmark : result.new_landmarks) fresh.insert(landmark.id);
+    double v_min = camera_.height();
+    double v_max = 0.0;
+    for (const core::FeatureObservation& o : result.observations->observations) {
+      if (o.camera_index != 0 || fresh.count(o.landmark_id) > 0) continue;
+      v_min = std::min(v_min, o.uv_px.y());
+      v_max = std::max(v_max, o.uv_px.y());
+    }
+    EXPECT_LT(v_min, camera_.height() / 4.0) << "frame " << i;
+    EXPECT_GT(v_max, 3.0 * camera_.height() / 4.0) << "frame " << i;
+    ++checked;
+  }
+  EXPECT_GE(checked, 2);
+}
+
 TEST_F(VisualFrontendTest, StaysPutOnAStillCamera) {
   VisualFrontend frontend(VisualFrontendConfig{}, camera_);
   const core::SE3d pose = test::LookDown(0.1, -0.1, 1.5);

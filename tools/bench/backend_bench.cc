@@ -1,5 +1,5 @@
 // Backend timings on synthetic visual-inertial flights (tests/backend/synthetic_vio.h):
-// - BM_WindowUpdate: one sliding-window update (add a keyframe, 8 iterations), window of
+// - BM_WindowUpdate: one sliding-window update (add a keyframe, solve), window of
 //   10 keyframes, without the marginalization that follows;
 // - BM_Marginalization: marginalizing the oldest keyframe of that window;
 // - BM_BatchSmoothing: a 2,500-keyframe flight over ~25,000 landmarks, sparse Schur.
@@ -117,18 +117,22 @@ void RunWindow(benchmark::State& state, WindowPart part) {
   const test::SyntheticVio& flight = WindowFlight();
   BackendConfig config;
   config.solver.type = static_cast<backend::SolverType>(state.range(0));
+  // Second argument: 0 the shipped stopping rule; 1 no early stop, all max_iterations (8)
+  // iterations in every update (the workload of the 8 ms target). Two threads
+  // (num_threads 2, deterministic false) were measured slower in wall time: 18 ms.
+  if (state.range(1) == 1) config.solver.function_tolerance = 1e-15;
   std::unique_ptr<backend::KeyframeGraph> graph;
   size_t next = 0;
   double update_s = 0.0;
   double marginalization_s = 0.0;
   int iterations = 0;
+  ceres::Solver::Summary summary;
   const auto step = [&] {
     const double start = ThreadSeconds();
     graph->AddKeyframe(
         flight.inputs[next],
         next == 0 ? std::optional<backend::KeyframeState>(flight.truth[0]) : std::nullopt);
     ++next;
-    ceres::Solver::Summary summary;
     const std::string unhealthy = graph->SolveAndCheck(config.solver, &summary);
     if (!unhealthy.empty()) state.SkipWithError(unhealthy.c_str());
     graph->ReintegrateImu();
@@ -151,6 +155,8 @@ void RunWindow(benchmark::State& state, WindowPart part) {
   double landmarks = 0.0;
   double visual_factors = 0.0;
   double total_iterations = 0.0;
+  // Where the solver's time goes (wall seconds from its summary, summed).
+  double preprocessor_s = 0.0, jacobian_s = 0.0, residual_s = 0.0, linear_solver_s = 0.0;
   for (auto _ : state) {
     if (next == flight.inputs.size()) {
       state.PauseTiming();
@@ -164,6 +170,10 @@ void RunWindow(benchmark::State& state, WindowPart part) {
     landmarks += static_cast<double>(graph->NumLandmarkStates());
     visual_factors += graph->graph().NumFactors(FactorSource::kVisual);
     total_iterations += iterations;
+    preprocessor_s += summary.preprocessor_time_in_seconds;
+    jacobian_s += summary.jacobian_evaluation_time_in_seconds;
+    residual_s += summary.residual_evaluation_time_in_seconds;
+    linear_solver_s += summary.linear_solver_time_in_seconds;
   }
   const double n = static_cast<double>(update_ms.size());
   state.counters["median_update_ms"] = Median(update_ms);
@@ -171,19 +181,25 @@ void RunWindow(benchmark::State& state, WindowPart part) {
   state.counters["landmarks"] = landmarks / n;
   state.counters["reprojection_factors"] = visual_factors / n;
   state.counters["iterations"] = total_iterations / n;
+  state.counters["preprocessor_ms"] = 1e3 * preprocessor_s / n;
+  state.counters["jacobian_ms"] = 1e3 * jacobian_s / n;
+  state.counters["residual_ms"] = 1e3 * residual_s / n;
+  state.counters["linear_solver_ms"] = 1e3 * linear_solver_s / n;
 }
 
 void BM_WindowUpdate(benchmark::State& state) { RunWindow(state, WindowPart::kUpdate); }
 void BM_Marginalization(benchmark::State& state) { RunWindow(state, WindowPart::kMarginalization); }
-// Argument: backend::SolverType (0 = dense_schur, the shipped choice; 1 = sparse_schur).
+// Arguments: backend::SolverType (0 = dense_schur, the shipped choice; 1 = sparse_schur)
+// and the stopping rule (above).
 BENCHMARK(BM_WindowUpdate)
-    ->Arg(static_cast<int>(backend::SolverType::kDenseSchur))
-    ->Arg(static_cast<int>(backend::SolverType::kSparseSchur))
+    ->Args({static_cast<int>(backend::SolverType::kDenseSchur), 0})
+    ->Args({static_cast<int>(backend::SolverType::kDenseSchur), 1})
+    ->Args({static_cast<int>(backend::SolverType::kSparseSchur), 0})
     ->UseManualTime()
     ->Iterations(500)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Marginalization)
-    ->Arg(static_cast<int>(backend::SolverType::kDenseSchur))
+    ->Args({static_cast<int>(backend::SolverType::kDenseSchur), 0})
     ->UseManualTime()
     ->Iterations(500)
     ->Unit(benchmark::kMillisecond);
