@@ -6,6 +6,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <algorithm>
 #include <unordered_map>
 #include <unordered_set>
 #include <utility>
@@ -61,6 +62,66 @@ Eigenpairs SignificantEigenpairs(const Eigen::MatrixXd& matrix, double relative_
     ++count;
   }
   return {values.tail(count), eigen.eigenvectors().rightCols(count)};
+}
+
+// Tangent coordinates [offset, offset + size) of a block in H.
+struct Span {
+  int offset = 0;
+  int size = 0;
+};
+
+// The coordinates outside `block` that row block `block` of H couples to.
+std::vector<Eigen::Index> CoupledCoordinates(const Eigen::MatrixXd& H, Span block) {
+  std::vector<Eigen::Index> coupled;
+  const auto rows = H.middleRows(block.offset, block.size);
+  for (Eigen::Index j = 0; j < H.cols(); ++j) {
+    if (j >= block.offset && j < block.offset + block.size) continue;
+    if (!rows.col(j).isZero(0.0)) coupled.push_back(j);
+  }
+  return coupled;
+}
+
+// Schur-complements marginalized blocks out of (H, b) in place, one at a time with the
+// pseudo-inverse of the block's own diagonal block, fewest couplings first, skipping any
+// block coupled to one already eliminated; returns which were eliminated (their rows and
+// columns are left stale). In a window this takes the landmarks, which only meet poses.
+// The marginal is the same as with all marginalized blocks at once (the quotient property
+// of Schur complements; a null direction of a diagonal block of a PSD H has no coupling,
+// so the pseudo-inverse loses nothing), at |coupled|^2 per block instead of a dense
+// eigen-decomposition of H_mm, which was most of a window's marginalization.
+std::vector<bool> EliminateUncoupledBlocks(const std::vector<Span>& blocks,
+                                           double relative_eigen_threshold, Eigen::MatrixXd* H,
+                                           Eigen::VectorXd* b) {
+  std::vector<size_t> order(blocks.size());
+  std::vector<size_t> degree(blocks.size());
+  for (size_t i = 0; i < blocks.size(); ++i) {
+    order[i] = i;
+    degree[i] = CoupledCoordinates(*H, blocks[i]).size();
+  }
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t c) { return degree[a] < degree[c]; });
+  std::vector<bool> eliminated(blocks.size(), false);
+  std::vector<bool> is_eliminated_coordinate(static_cast<size_t>(H->rows()), false);
+  for (const size_t i : order) {
+    const Span block = blocks[i];
+    const std::vector<Eigen::Index> coupled = CoupledCoordinates(*H, block);
+    const bool touches_eliminated = std::any_of(coupled.begin(), coupled.end(), [&](auto j) {
+      return is_eliminated_coordinate[static_cast<size_t>(j)];
+    });
+    if (touches_eliminated) continue;
+    const Eigenpairs own = SignificantEigenpairs(
+        H->block(block.offset, block.offset, block.size, block.size), relative_eigen_threshold);
+    const Eigen::MatrixXd H_cb_V =
+        (*H)(coupled, Eigen::seqN(block.offset, block.size)) * own.vectors;
+    const Eigen::MatrixXd weighted = H_cb_V * own.values.cwiseInverse().asDiagonal();
+    (*H)(coupled, coupled) -= weighted * H_cb_V.transpose();
+    (*b)(coupled) -= weighted * (own.vectors.transpose() * b->segment(block.offset, block.size));
+    eliminated[i] = true;
+    for (int k = 0; k < block.size; ++k) {
+      is_eliminated_coordinate[static_cast<size_t>(block.offset + k)] = true;
+    }
+  }
+  return eliminated;
 }
 
 // A state block of the marginalization problem.
@@ -191,7 +252,6 @@ MarginalizationResult Marginalize(const ceres::Problem& problem,
     CHECK(problem.HasParameterBlock(block)) << "marginalized block is not in the problem";
     add_variable(block);
   }
-  const int marginalized_size = tangent_size;
   const size_t num_marginalized_variables = variables.size();
 
   MarginalizationResult result;
@@ -253,8 +313,27 @@ MarginalizationResult Marginalize(const ceres::Problem& problem,
     kept.push_back(variables[v].point);
     result.kept_blocks.push_back(variables[v].block);
   }
-  result.prior =
-      MarginalizeLinearSystem(H, b, marginalized_size, std::move(kept), relative_eigen_threshold);
+  std::vector<Span> marginalized_spans;
+  for (size_t v = 0; v < num_marginalized_variables; ++v) {
+    marginalized_spans.push_back({variables[v].tangent_offset, variables[v].point.TangentSize()});
+  }
+  const std::vector<bool> eliminated =
+      EliminateUncoupledBlocks(marginalized_spans, relative_eigen_threshold, &H, &b);
+  // The system without the eliminated blocks' coordinates.
+  std::vector<int> remaining;
+  int remaining_marginalized = 0;
+  for (size_t v = 0; v < variables.size(); ++v) {
+    if (v < num_marginalized_variables && eliminated[v]) continue;
+    const Variable& variable = variables[v];
+    for (int i = 0; i < variable.point.TangentSize(); ++i) {
+      remaining.push_back(variable.tangent_offset + i);
+    }
+    if (v < num_marginalized_variables) remaining_marginalized += variable.point.TangentSize();
+  }
+  const Eigen::MatrixXd H_remaining = H(remaining, remaining);
+  const Eigen::VectorXd b_remaining = b(remaining);
+  result.prior = MarginalizeLinearSystem(H_remaining, b_remaining, remaining_marginalized,
+                                         std::move(kept), relative_eigen_threshold);
   if (result.prior == nullptr) result.kept_blocks.clear();
   return result;
 }

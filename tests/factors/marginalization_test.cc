@@ -9,6 +9,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <memory>
@@ -124,6 +125,24 @@ struct LinearProblem {
   }
 };
 
+// The prior matches an independent dense Schur complement of the residuals `attached`
+// selects, with the first m coordinates marginalized and the kept blocks contiguous after.
+template <class Attached>
+void ExpectExactMarginal(const LinearProblem& linear, Attached attached, int m,
+                         const MarginalizationPrior& prior) {
+  Eigen::MatrixXd H;
+  Eigen::VectorXd b;
+  linear.Linearize(attached, &H, &b);
+  const int k = linear.size - m;
+  const Eigen::LDLT<Eigen::MatrixXd> H_mm(H.topLeftCorner(m, m));
+  const Eigen::MatrixXd H_star =
+      H.bottomRightCorner(k, k) - H.bottomLeftCorner(k, m) * H_mm.solve(H.topRightCorner(m, k));
+  const Eigen::VectorXd b_star = b.tail(k) - H.bottomLeftCorner(k, m) * H_mm.solve(b.head(m));
+  EXPECT_EQ(prior.num_residuals(), k);
+  EXPECT_TRUE(prior.Information().isApprox(H_star, 1e-10));
+  EXPECT_TRUE(prior.Gradient().isApprox(b_star, 1e-10));
+}
+
 // Blocks 0 and 1 are marginalized, 2-4 kept.
 TEST(MarginalizationTest, LinearGaussianPriorIsTheExactMarginal) {
   std::mt19937 rng(1);
@@ -154,19 +173,9 @@ TEST(MarginalizationTest, LinearGaussianPriorIsTheExactMarginal) {
             (std::vector<double*>{linear.values[2].data(), linear.values[3].data(),
                                   linear.values[4].data()}));
 
-  // Independent dense Schur complement; the kept blocks are contiguous at offset 5.
-  Eigen::MatrixXd H;
-  Eigen::VectorXd b;
-  linear.Linearize(attached, &H, &b);
   const int m = 5;
   const int k = linear.size - m;
-  const Eigen::LDLT<Eigen::MatrixXd> H_mm(H.topLeftCorner(m, m));
-  const Eigen::MatrixXd H_star =
-      H.bottomRightCorner(k, k) - H.bottomLeftCorner(k, m) * H_mm.solve(H.topRightCorner(m, k));
-  const Eigen::VectorXd b_star = b.tail(k) - H.bottomLeftCorner(k, m) * H_mm.solve(b.head(m));
-  EXPECT_EQ(result.prior->num_residuals(), k);
-  EXPECT_TRUE(result.prior->Information().isApprox(H_star, 1e-10));
-  EXPECT_TRUE(result.prior->Gradient().isApprox(b_star, 1e-10));
+  ExpectExactMarginal(linear, attached, m, *result.prior);
 
   // The kept part of the full solution solves the reduced problem: prior + other residuals.
   Eigen::MatrixXd H_full;
@@ -194,6 +203,33 @@ TEST(MarginalizationTest, LinearGaussianPriorIsTheExactMarginal) {
   x_reduced << linear.values[2], linear.values[3], linear.values[4];
   EXPECT_TRUE(x_reduced.isApprox(x_full.tail(k), 1e-9)) << x_reduced.transpose() << "\n"
                                                         << x_full.tail(k).transpose();
+}
+
+// A window's shape: a marginalized pose (block 0) with three landmarks (1-3) that meet
+// only poses, kept poses 4 and 5. The landmarks are eliminated one by one and the pose
+// after them; the prior must equal the joint marginal.
+TEST(MarginalizationTest, LandmarksEliminatedFirstGiveTheExactMarginal) {
+  std::mt19937 rng(7);
+  LinearProblem linear({6, 3, 3, 3, 6, 6}, &rng);
+  for (const int landmark : {1, 2, 3}) {
+    linear.AddResidual({0, landmark}, 4, &rng);
+    linear.AddResidual({landmark, landmark == 2 ? 5 : 4}, 4, &rng);
+  }
+  linear.AddResidual({3, 5}, 2, &rng);
+  linear.AddResidual({0, 4}, 6, &rng);
+  linear.AddResidual({4, 5}, 6, &rng);
+  const auto attached = [](const LinearProblem::Residual& residual) {
+    return std::any_of(residual.blocks.begin(), residual.blocks.end(),
+                       [](int block) { return block <= 3; });
+  };
+  ceres::Problem problem;
+  for (const LinearProblem::Residual& residual : linear.residuals) linear.AddTo(residual, &problem);
+  const MarginalizationResult result =
+      Marginalize(problem, {linear.values[0].data(), linear.values[1].data(),
+                            linear.values[2].data(), linear.values[3].data()});
+  ASSERT_NE(result.prior, nullptr);
+  EXPECT_EQ(result.marginalized_residuals.size(), 8u);
+  ExpectExactMarginal(linear, attached, 15, *result.prior);
 }
 
 // r_a = m (plain), r_b = k - m - 10 under Huber(1): far in the linear part, where Ceres'
