@@ -109,7 +109,9 @@ class Frontend {
   // Frames must come in strictly increasing t_ns.
   virtual FrameResult ProcessFrame(const FrameInput& input) = 0;
   // Moves the frontend's keyframes and landmarks onto the backend's estimates; the poses of
-  // later frames follow the correction of the newest updated keyframe, so they do not jump.
+  // later frames and keyframes (an update may arrive a few frames late, see
+  // tools/pipeline.h) follow the correction of the newest updated keyframe, so they do not
+  // jump.
   virtual void UpdateFromBackend(const BackendUpdate& update) = 0;
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <future>
 #include <string>
 #include <utility>
 
@@ -102,8 +103,7 @@ std::optional<Eigen::Quaterniond> Pipeline::GyroRotation(int64_t t0_ns, int64_t 
   } catch (const core::DegenerateInputError&) {
     return std::nullopt;
   }
-  const Eigen::Vector3d gyro_bias =
-      window_.empty() ? Eigen::Vector3d::Zero() : window_.Latest().gyro_bias_vector();
+  const Eigen::Vector3d& gyro_bias = gyro_bias_;
   Eigen::Quaterniond q_imu = Eigen::Quaterniond::Identity();
   for (size_t i = 1; i < segment.samples.size(); ++i) {
     const core::ImuSample& a = segment.samples[i - 1];
@@ -125,6 +125,9 @@ void Pipeline::ProcessFrame(int64_t t_ns, const frontend::StereoImages& images) 
   } else {
     rectifier_->Rectify(images.left, images.right, &rectified.left, &rectified.right);
     timings_.Add("rectification", MsSince(rectify_start));
+  }
+  if (pending_job_.valid() && frames_since_job_++ == config_.run.backend_lag_frames) {
+    JoinKeyframeJob();
   }
   frontend::FrameInput input;
   input.t_ns = t_ns;
@@ -156,6 +159,7 @@ void Pipeline::ProcessFrame(int64_t t_ns, const frontend::StereoImages& images) 
 
 void Pipeline::AddKeyframe(const frontend::FrameResult& result,
                            const frontend::StereoImages& rectified) {
+  JoinKeyframeJob();  // the window takes keyframes in order
   ++counters_.keyframes;
   ++counters_.keyframe_reasons[frame_log_.back().keyframe_reason];
   backend::KeyframeInput input;
@@ -170,48 +174,90 @@ void Pipeline::AddKeyframe(const frontend::FrameResult& result,
       ++counters_.keyframes_without_imu_segment;
     }
   }
-  mapping::PointCloud cloud_cam;
-  if (dense_stereo_) {
-    const Clock::time_point stereo_start = Clock::now();
-    cloud_cam = dense_stereo_->Compute(rectified.left, rectified.right).cloud_rect0;
-    timings_.Add("dense stereo", MsSince(stereo_start));
+  if (config_.run.backend_lag_frames == 0) {
+    ApplyKeyframeJob(RunKeyframeJob(std::move(input), rectified));
+    return;
   }
-  if (icp_) AlignKeyframe(cloud_cam, &input);
-  const Clock::time_point start = Clock::now();
-  const backend::UpdateReport report = window_.AddKeyframe(input);
-  timings_.Add("backend: window update", 1e3 * report.solve_time_s);
-  if (report.marginalized) {
-    timings_.Add("backend: marginalization", 1e3 * report.marginalization_time_s);
-    RecordEstimate(*report.marginalized);
-  }
-  if (report.accepted) {
-    last_keyframe_t_ns_ = result.t_ns;
-    if (config_.run.build_map) clouds_[result.t_ns] = std::move(cloud_cam);
-    if (config_.backend.batch.enabled) accepted_inputs_.push_back(std::move(input));
-    frontend_.UpdateFromBackend(MakeUpdate(window_));
-  } else {
-    if (icp_) icp_->RemoveKeyframe(result.t_ns);
-    counters_.backend_rejections.push_back(std::to_string(result.t_ns) + ": " +
-                                           report.rejection_reason);
-  }
-  timings_.Add("backend", MsSince(start));
+  // The job owns its images: the caller may reuse the buffers of pre-rectified input.
+  frontend::StereoImages own;
+  own.rectified = true;
+  own.left = rectified.left.clone();
+  own.right = rectified.right.clone();
+  frames_since_job_ = 0;
+  pending_job_ = std::async(std::launch::async,
+                            [this, input = std::move(input), own = std::move(own)]() mutable {
+                              return RunKeyframeJob(std::move(input), std::move(own));
+                            });
 }
 
-void Pipeline::AlignKeyframe(const mapping::PointCloud& cloud_cam, backend::KeyframeInput* input) {
+Pipeline::KeyframeJob Pipeline::RunKeyframeJob(backend::KeyframeInput input,
+                                               frontend::StereoImages rectified) {
+  KeyframeJob job;
+  job.input = std::move(input);
+  if (dense_stereo_) {
+    const Clock::time_point stereo_start = Clock::now();
+    job.cloud_cam = dense_stereo_->Compute(rectified.left, rectified.right).cloud_rect0;
+    job.timings.emplace_back("dense stereo", MsSince(stereo_start));
+  }
+  if (icp_) AlignKeyframe(&job);
+  const Clock::time_point start = Clock::now();
+  job.report = window_.AddKeyframe(job.input);
+  job.timings.emplace_back("backend: window update", 1e3 * job.report.solve_time_s);
+  if (job.report.marginalized) {
+    job.timings.emplace_back("backend: marginalization", 1e3 * job.report.marginalization_time_s);
+  }
+  if (job.report.accepted) {
+    job.update = MakeUpdate(window_);
+  } else if (icp_) {
+    icp_->RemoveKeyframe(job.input.t_ns);
+  }
+  if (!window_.empty()) job.gyro_bias = window_.Latest().gyro_bias_vector();
+  job.timings.emplace_back("backend", MsSince(start));
+  return job;
+}
+
+void Pipeline::AlignKeyframe(KeyframeJob* job) {
   std::map<int64_t, core::SE3d> T_world_body;
   for (const backend::KeyframeState& k : window_.WindowKeyframes()) {
     T_world_body[k.t_ns] = k.T_world_body();
   }
-  T_world_body[input->t_ns] = *input->T_world_body_guess;
+  backend::KeyframeInput& input = job->input;
+  T_world_body[input.t_ns] = *input.T_world_body_guess;
   const Clock::time_point start = Clock::now();
-  frontend::IcpResult icp = icp_->ProcessKeyframe(input->t_ns, cloud_cam, T_world_body);
+  frontend::IcpResult icp = icp_->ProcessKeyframe(input.t_ns, job->cloud_cam, T_world_body);
   const double ms = MsSince(start);
-  timings_.Add("icp", ms);
-  const char* outcome = frontend::IcpOutcomeName(icp.outcome);
-  ++counters_.icp_outcomes[outcome];
-  icp_log_.push_back(
-      {input->t_ns, outcome, icp.registration, icp.correction_m, icp.correction_deg, ms});
-  if (icp.measurement) input->relative_poses.push_back(std::move(*icp.measurement));
+  job->timings.emplace_back("icp", ms);
+  job->icp = IcpLog{input.t_ns,         frontend::IcpOutcomeName(icp.outcome),
+                    icp.registration,   icp.correction_m,
+                    icp.correction_deg, ms};
+  if (icp.measurement) input.relative_poses.push_back(std::move(*icp.measurement));
+}
+
+void Pipeline::ApplyKeyframeJob(KeyframeJob job) {
+  for (const auto& [stage, ms] : job.timings) timings_.Add(stage, ms);
+  if (job.icp) {
+    ++counters_.icp_outcomes[job.icp->outcome];
+    icp_log_.push_back(std::move(*job.icp));
+  }
+  if (job.report.marginalized) RecordEstimate(*job.report.marginalized);
+  gyro_bias_ = job.gyro_bias;
+  if (!job.report.accepted) {
+    counters_.backend_rejections.push_back(std::to_string(job.input.t_ns) + ": " +
+                                           job.report.rejection_reason);
+    return;
+  }
+  last_keyframe_t_ns_ = job.input.t_ns;
+  if (config_.run.build_map) clouds_[job.input.t_ns] = std::move(job.cloud_cam);
+  frontend_.UpdateFromBackend(job.update);
+  if (config_.backend.batch.enabled) accepted_inputs_.push_back(std::move(job.input));
+}
+
+void Pipeline::JoinKeyframeJob() {
+  if (!pending_job_.valid()) return;
+  const Clock::time_point start = Clock::now();
+  KeyframeJob job = pending_job_.get();
+  timings_.Add("wait for keyframe job", MsSince(start));
+  ApplyKeyframeJob(std::move(job));
 }
 
 void Pipeline::RecordEstimate(const backend::KeyframeState& state) {
@@ -219,6 +265,7 @@ void Pipeline::RecordEstimate(const backend::KeyframeState& state) {
 }
 
 void Pipeline::Finish() {
+  JoinKeyframeJob();
   for (const backend::KeyframeState& k : window_.WindowKeyframes()) RecordEstimate(k);
   if (config_.backend.batch.enabled) RunBatch();
   keyframes_.clear();

@@ -26,12 +26,23 @@
 // gated measurement goes into the same window update as the keyframe's other factors.
 // With run.build_map, Finish() fuses the accepted keyframes' clouds with the final
 // keyframe poses (tools/map_fusion.h) and evaluates landing on the result.
+//
+// Threads. With run.backend_lag_frames = L > 0, a keyframe's job (dense stereo, ICP, the
+// window update and marginalization) runs on a second thread while the frontend tracks
+// the next L frames with its own estimates; the job's result (the window's poses and
+// landmarks, the gyro bias of the rotation prior) is applied before frame L + 1, or
+// before the next keyframe if that comes first. The main thread waits there if the job
+// is not done, so every output depends on L but not on thread timing. The job alone uses
+// the window, dense stereo and ICP; all bookkeeping happens on the main thread.
 
+#include <Eigen/Core>
 #include <cstdint>
+#include <future>
 #include <map>
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "backend/batch_smoother.h"
@@ -122,8 +133,23 @@ class Pipeline {
   void Initialize(int64_t first_frame_t_ns);
   std::optional<Eigen::Quaterniond> GyroRotation(int64_t t0_ns, int64_t t1_ns);
   void AddKeyframe(const frontend::FrameResult& result, const frontend::StereoImages& rectified);
-  // The keyframe's ICP measurement (if accepted) goes into `input`.
-  void AlignKeyframe(const mapping::PointCloud& cloud_cam, backend::KeyframeInput* input);
+
+  // What a keyframe's job produced, for the main thread to apply.
+  struct KeyframeJob {
+    backend::KeyframeInput input;
+    backend::UpdateReport report;
+    mapping::PointCloud cloud_cam;
+    std::optional<IcpLog> icp;
+    frontend::BackendUpdate update;  // when accepted
+    Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
+    std::vector<std::pair<std::string, double>> timings;  // stage, ms
+  };
+  // Runs on the job thread (or inline with backend_lag_frames 0).
+  KeyframeJob RunKeyframeJob(backend::KeyframeInput input, frontend::StereoImages rectified);
+  // The keyframe's ICP measurement (if accepted) goes into `job->input`.
+  void AlignKeyframe(KeyframeJob* job);
+  void ApplyKeyframeJob(KeyframeJob job);
+  void JoinKeyframeJob();
   void RecordEstimate(const backend::KeyframeState& state);
   void RunBatch();
 
@@ -139,6 +165,11 @@ class Pipeline {
   std::optional<FusedMap> map_;
   backend::SlidingWindowSmoother window_;
   std::optional<backend::KeyframeState> initial_state_;
+
+  std::future<KeyframeJob> pending_job_;
+  int frames_since_job_ = 0;  // frames tracked while pending_job_ runs
+  // The newest window estimate's gyro bias, for the rotation prior (read without the job).
+  Eigen::Vector3d gyro_bias_ = Eigen::Vector3d::Zero();
 
   std::optional<int64_t> last_frame_t_ns_;
   std::optional<int64_t> last_keyframe_t_ns_;            // last keyframe the window accepted

@@ -28,13 +28,22 @@ struct RunConfig {
   // Dense stereo per keyframe, fused with the final poses into a map that is evaluated
   // for landing at the end of the flight.
   bool build_map = true;
+  // Frames the frontend tracks while a keyframe's dense stereo, ICP and window update run
+  // on a second thread; their result reaches the frontend before the frame after these
+  // (or before the next keyframe, if sooner). 0: all on one thread, the frontend waiting
+  // for each update. Results do not depend on thread timing, only on this number.
+  int backend_lag_frames = 3;
 
   template <class V>
   void Visit(V& v) {
     v("gyro_rotation_prior", gyro_rotation_prior);
     v("build_map", build_map);
+    v("backend_lag_frames", backend_lag_frames);
   }
-  void Validate() const {}
+  void Validate() const {
+    core::RequireConfig(backend_lag_frames >= 0, "backend_lag_frames",
+                        "must be 0 or more (got " + std::to_string(backend_lag_frames) + ")");
+  }
 };
 
 struct PipelineConfig {

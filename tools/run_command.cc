@@ -64,6 +64,7 @@ struct RunOptions {
   bool quiet = false;
   bool strict = false;
   double max_rejected_fraction = 0.05;
+  bool preload = false;
 };
 
 constexpr const char* kOutputs[] = {"trajectory_frames.tum",
@@ -211,8 +212,13 @@ Json MetricsSummary(const Json& eval) {
 
 struct RunSummary {
   double flight_s = 0.0;
-  double processing_s = 0.0;  // frontend + backend + batch, without image decoding
-  double wall_s = 0.0;        // the whole replay
+  // Frontend + backend + batch + map, without image decoding. With the keyframe job on
+  // its own thread (run.backend_lag_frames > 0) and images decoded during the replay, the
+  // job can run while the next frame is decoded, so this is a lower bound; with --preload
+  // nothing else runs during the replay and it is the replay's wall time.
+  double processing_s = 0.0;
+  double wall_s = 0.0;  // the whole command
+  bool preloaded = false;
 };
 
 Json ReportJson(const RunOptions& options, const Pipeline& pipeline, const RunSummary& run,
@@ -224,6 +230,7 @@ Json ReportJson(const RunOptions& options, const Pipeline& pipeline, const RunSu
       {"flight_s", run.flight_s},
       {"processing_s", run.processing_s},
       {"wall_s", run.wall_s},
+      {"images_preloaded", run.preloaded},
       {"real_time_factor", run.processing_s > 0.0 ? run.flight_s / run.processing_s : 0.0},
       {"counters",
        {{"frames", c.frames},
@@ -277,7 +284,8 @@ std::string ReportText(const Json& report) {
   std::ostringstream out;
   out << "flight " << Fixed(report["flight_s"], 1) << " s, processed in "
       << Fixed(report["processing_s"], 2) << " s (" << Fixed(report["real_time_factor"], 1)
-      << "x real time; " << Fixed(report["wall_s"], 2) << " s with image decoding)\n\n";
+      << "x real time; " << Fixed(report["wall_s"], 2) << " s with image decoding"
+      << (report["images_preloaded"].get<bool>() ? ", done beforehand" : "") << ")\n\n";
   const Json& c = report["counters"];
   out << "frames " << c["frames"] << ", keyframes " << c["keyframes"] << "; tracking:";
   for (const auto& [status, n] : c["tracking_status"].items()) out << " " << status << " " << n;
@@ -339,11 +347,25 @@ int RunRun(const RunOptions& options) {
   const fs::path out_dir(options.out_dir);
   PrepareOutput(out_dir, options.force);
 
-  ProgressReporter progress(!options.quiet, "running", "processed", "frames");
   RunSummary run;
+  run.preloaded = options.preload;
+  std::vector<frontend::StereoImages> preloaded;
+  if (options.preload) {
+    ProgressReporter decoding(!options.quiet, "decoding", "decoded", "frames");
+    preloaded.resize(flight.frames.size());
+    for (size_t i = 0; i < flight.frames.size(); ++i) {
+      core::LoadStereoImages(flight.frames[i], rig, &preloaded[i].left, &preloaded[i].right);
+      decoding(i + 1, flight.frames.size());
+    }
+  }
+  ProgressReporter progress(!options.quiet, "running", "processed", "frames");
   frontend::StereoImages images;
   for (size_t i = 0; i < flight.frames.size(); ++i) {
-    core::LoadStereoImages(flight.frames[i], rig, &images.left, &images.right);
+    if (options.preload) {
+      images = std::move(preloaded[i]);
+    } else {
+      core::LoadStereoImages(flight.frames[i], rig, &images.left, &images.right);
+    }
     const Clock::time_point frame_start = Clock::now();
     pipeline.ProcessFrame(flight.frames[i].t_ns, images);
     run.processing_s += SecondsSince(frame_start);
@@ -425,6 +447,9 @@ void AddRunCommand(CLI::App& app, CommandRunner* run) {
                   "largest fraction of rejected rows per dataset table")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  cmd->add_flag("--preload", options->preload,
+                "decode all images before the replay, so that the timings and the real-time "
+                "factor measure the pipeline alone (memory: about 0.7 MB per 752x480 pair)");
   cmd->callback([options, run] { *run = [options] { return RunRun(*options); }; });
 }
 

@@ -250,13 +250,18 @@ KeyframeCriteria VisualFrontend::Criteria(const Frame& frame) const {
 void VisualFrontend::UpdateFromBackend(const BackendUpdate& update) {
   bool moved = false;
   core::SE3d correction;  // of the newest updated keyframe: T_world_new * T_world_old^-1
-  for (Keyframe& keyframe : map_.keyframes()) {
+  for (Keyframe& keyframe : map_.keyframes()) {  // oldest first
     const auto it = update.T_world_body_by_t_ns.find(keyframe.t_ns);
-    if (it == update.T_world_body_by_t_ns.end()) continue;
-    const core::SE3d T_world_cam = it->second * camera_.T_body_cam();
-    correction = T_world_cam * keyframe.T_world_cam.inverse();
-    keyframe.T_world_cam = T_world_cam;
-    moved = true;
+    if (it != update.T_world_body_by_t_ns.end()) {
+      const core::SE3d T_world_cam = it->second * camera_.T_body_cam();
+      correction = T_world_cam * keyframe.T_world_cam.inverse();
+      keyframe.T_world_cam = T_world_cam;
+      moved = true;
+    } else if (moved && keyframe.t_ns > update.T_world_body_by_t_ns.rbegin()->first) {
+      // Taken after the update's keyframes (a late update): tracked against them, so it
+      // moves with the newest.
+      keyframe.T_world_cam = correction * keyframe.T_world_cam;
+    }
   }
   for (auto& [id, landmark] : map_.landmarks()) {
     const auto it = update.p_world_by_landmark_id.find(id);

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "core/error.h"
 #include "tests/support/test_data.h"
@@ -18,13 +19,16 @@ namespace {
 
 namespace fs = std::filesystem;
 
-nlohmann::json RunPipeline(const fs::path& flight, const std::string& pipeline,
-                           const fs::path& out) {
-  EXPECT_EQ(test::RunPerch(AddRunCommand, "run",
-                           {"--dataset", flight.string(), "--config",
-                            (test::SourceDir() / "configs" / (pipeline + ".yaml")).string(),
-                            "--out", out.string(), "--quiet"}),
-            kExitOk);
+// `pipeline` names a shipped config, or is a path to a .yaml file.
+nlohmann::json RunPipeline(const fs::path& flight, const std::string& pipeline, const fs::path& out,
+                           const std::vector<std::string>& extra = {}) {
+  const fs::path config = pipeline.size() > 5 && pipeline.substr(pipeline.size() - 5) == ".yaml"
+                              ? fs::path(pipeline)
+                              : test::SourceDir() / "configs" / (pipeline + ".yaml");
+  std::vector<std::string> args = {"--dataset", flight.string(), "--config", config.string(),
+                                   "--out",     out.string(),    "--quiet"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  EXPECT_EQ(test::RunPerch(AddRunCommand, "run", args), kExitOk);
   for (const char* name :
        {"trajectory_frames.tum", "trajectory_keyframes.tum", "frames.csv", "config.yaml",
         "report.md", "eval.json", "eval.png", "map.ply", "landing.png", "landing_sites.json",
@@ -89,12 +93,27 @@ TEST(RunE2eTest, VoAndVioTrackTheShortFlightWithinCentimetres) {
   EXPECT_LT(vo["metrics"]["keyframes"]["ate_translation_rmse_m"].get<double>(), 0.03)
       << vo["metrics"].dump();
 
-  // Deterministic: the same run again writes the same trajectories.
-  RunPipeline(flight, "vo", dir / "vo_again");
+  // Deterministic: the same run again writes the same trajectories, although the keyframe
+  // job's timing relative to the frontend differs (images decoded beforehand, --preload).
+  RunPipeline(flight, "vo", dir / "vo_again", {"--preload"});
   EXPECT_EQ(ReadText(dir / "vo" / "trajectory_keyframes.tum"),
             ReadText(dir / "vo_again" / "trajectory_keyframes.tum"));
   EXPECT_EQ(ReadText(dir / "vo" / "trajectory_frames.tum"),
             ReadText(dir / "vo_again" / "trajectory_frames.tum"));
+  EXPECT_TRUE(test::ReadJson(dir / "vo_again" / "report.json")["images_preloaded"].get<bool>());
+
+  // On one thread (the frontend waits for every update) the estimate is as good.
+  std::string synchronous = ReadText(test::SourceDir() / "configs" / "vio.yaml");
+  ASSERT_NE(synchronous.find("run:\n"), std::string::npos);
+  synchronous.replace(synchronous.find("run:\n"), 5, "run:\n  backend_lag_frames: 0\n");
+  const fs::path synchronous_path = dir / "vio_synchronous.yaml";
+  std::ofstream(synchronous_path) << synchronous;
+  const nlohmann::json vio0 = RunPipeline(flight, synchronous_path.string(), dir / "vio0");
+  ExpectTrackedThroughout(vio0);
+  EXPECT_LT(vio0["metrics"]["keyframes"]["ate_translation_rmse_m"].get<double>(), 0.03)
+      << vio0["metrics"].dump();
+  EXPECT_NE(ReadText(dir / "vio0" / "trajectory_frames.tum"),
+            ReadText(dir / "vio" / "trajectory_frames.tum"));  // the frontend saw updates sooner
 }
 
 TEST(RunE2eTest, BadConfigFailsBeforeAnyOutput) {
