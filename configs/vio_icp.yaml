@@ -53,7 +53,8 @@ mapping:
     min_range_m: 0.3
     max_range_m: 20.0
     voxel_size_m: 0.0          # every point: 5 cm voxels cost recall (0.38 -> 0.29)
-    pixel_stride: 1
+    pixel_stride: 2            # of the matching pixels (every 4th input pixel)
+    refine_half_px: 6          # sub-pixel re-fit on 13x13 windows at full resolution
   voxel_map:
     voxel_size_m: 0.05
     extent_m: 200.0

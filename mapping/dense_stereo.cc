@@ -3,6 +3,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <cmath>
+#include <limits>
 #include <string>
 
 #include "core/config.h"
@@ -33,7 +35,53 @@ void DenseStereoConfig::Validate() const {
   RequireConfig(voxel_size_m >= 0.0, "voxel_size_m", "must be non-negative");
   RequireConfig(pixel_stride >= 1, "pixel_stride",
                 "must be at least 1 (got " + std::to_string(pixel_stride) + ")");
+  RequireConfig(refine_half_px >= 0 && refine_half_px <= 10, "refine_half_px",
+                "must be in [0, 10] (got " + std::to_string(refine_half_px) + ")");
 }
+
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+// The refined disparity of left pixel (u, v) from the matcher's d (see the header), or
+// NaN. left, right and right_dx (d right / du) are CV_32F.
+float RefineDisparity(const cv::Mat& left, const cv::Mat& right, const cv::Mat& right_dx, int u,
+                      int v, float d, int h) {
+  constexpr int kSteps = 2;
+  constexpr float kMinGradientEnergy = 1e-3f;  // per window pixel, grey levels^2 per px^2
+  if (v < h || v + h >= left.rows || u < h || u + h >= left.cols) return kNaN;
+  const float n = static_cast<float>((2 * h + 1) * (2 * h + 1));
+  const float d_matcher = d;
+  for (int step = 0; step < kSteps; ++step) {
+    const float x = static_cast<float>(u) - d;  // the window centre in the right image
+    const int x0 = static_cast<int>(std::floor(x));
+    const float a = x - static_cast<float>(x0);
+    if (x0 - h < 0 || x0 + h + 1 >= right.cols) return kNaN;
+    float sum_e = 0.0f, sum_g = 0.0f, sum_eg = 0.0f, sum_gg = 0.0f;
+    for (int dv = -h; dv <= h; ++dv) {
+      const float* l = left.ptr<float>(v + dv) + u;
+      const float* r = right.ptr<float>(v + dv) + x0;
+      const float* g = right_dx.ptr<float>(v + dv) + x0;
+      for (int du = -h; du <= h; ++du) {
+        // e = L(u) - R(u - d); de/dd = +R'(u - d).
+        const float e = l[du] - ((1.0f - a) * r[du] + a * r[du + 1]);
+        const float grad = (1.0f - a) * g[du] + a * g[du + 1];
+        sum_e += e;
+        sum_g += grad;
+        sum_eg += e * grad;
+        sum_gg += grad * grad;
+      }
+    }
+    // Zero-mean residuals: a gain-free brightness offset between the cameras drops out.
+    const float eg = sum_eg - sum_e * sum_g / n;
+    const float gg = sum_gg - sum_g * sum_g / n;
+    if (!(gg > kMinGradientEnergy * n)) return kNaN;
+    d -= eg / gg;
+  }
+  return std::abs(d - d_matcher) <= 1.0f ? d : kNaN;
+}
+
+}  // namespace
 
 struct DenseStereo::Matcher {
   cv::Ptr<cv::StereoMatcher> matcher;
@@ -90,14 +138,27 @@ DenseStereoResult DenseStereo::Compute(const cv::Mat& left, const cv::Mat& right
   cv::Mat raw;  // CV_16S, 4 fractional bits, negative = invalid
   matcher_->matcher->compute(left_s, right_s, raw);
 
-  DenseStereoResult result;
-  result.disparity_px.create(raw.size(), CV_32F);
-  const double fx = camera_.fx / s, fy = camera_.fy / s;
-  const double cx = (camera_.cx - 0.5 * (s - 1)) / s, cy = (camera_.cy - 0.5 * (s - 1)) / s;
+  // The refinement runs at the input resolution: matching pixel (u, v) seeds input pixel
+  // (s u, s v) with disparity s d.
+  const bool refine = config_.refine_half_px > 0;
+  cv::Mat left_f, right_f, right_dx;
+  if (refine) {
+    left.convertTo(left_f, CV_32F);
+    right.convertTo(right_f, CV_32F);
+    cv::Sobel(right_f, right_dx, CV_32F, 1, 0, 1, 0.5);  // central difference
+  }
+  // The camera of the pixels the points come from.
+  const int point_scale = refine ? 1 : s;
+  const double fx = camera_.fx / point_scale, fy = camera_.fy / point_scale;
+  const double cx = (camera_.cx - 0.5 * (point_scale - 1)) / point_scale;
+  const double cy = (camera_.cy - 0.5 * (point_scale - 1)) / point_scale;
   const double fx_baseline = fx * camera_.baseline_m;
   // Range limits as disparity limits, so that out-of-range pixels cost no division.
   const float min_disparity = static_cast<float>(fx_baseline / config_.max_range_m);
   const float max_disparity = static_cast<float>(fx_baseline / config_.min_range_m);
+
+  DenseStereoResult result;
+  result.disparity_px.create(raw.size(), CV_32F);
   PointCloud points;
   points.reserve(static_cast<size_t>(raw.total()) / (config_.pixel_stride * config_.pixel_stride));
   for (int v = 0; v < raw.rows; ++v) {
@@ -110,10 +171,16 @@ DenseStereoResult DenseStereo::Compute(const cv::Mat& left, const cv::Mat& right
       if (d <= 0.0f) continue;
       ++result.num_valid_disparities;
       if (!sampled_row || u % config_.pixel_stride != 0) continue;
-      if (d < min_disparity || d > max_disparity) continue;
-      const double z = fx_baseline / d;
-      points.emplace_back(static_cast<float>((u - cx) * z / fx),
-                          static_cast<float>((v - cy) * z / fy), static_cast<float>(z));
+      const int pu = u * s / point_scale, pv = v * s / point_scale;
+      const float disparity =
+          refine ? RefineDisparity(left_f, right_f, right_dx, pu, pv, d * static_cast<float>(s),
+                                   config_.refine_half_px)
+                 : d;
+      // Also false for NaN.
+      if (!(disparity >= min_disparity && disparity <= max_disparity)) continue;
+      const double z = fx_baseline / disparity;
+      points.emplace_back(static_cast<float>((pu - cx) * z / fx),
+                          static_cast<float>((pv - cy) * z / fy), static_cast<float>(z));
     }
   }
   result.num_points_in_range = static_cast<int>(points.size());

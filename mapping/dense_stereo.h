@@ -14,6 +14,16 @@
 // Points: z = fx_s * baseline / d, x = (u - cx_s) z / fx_s, y = (v - cy_s) z / fy_s, for
 // every pixel_stride-th pixel in both directions with a valid disparity and
 // min_range_m <= z <= max_range_m, then voxel-downsampled (voxel_size_m, 0 = off).
+//
+// Sub-pixel refinement (refine_half_px = h > 0): OpenCV's matchers take the sub-pixel
+// disparity from a parabola through the block costs, which pulls it towards preferred
+// fractions ("pixel locking"; on rendered ground 5 m below, BM's fractional parts cluster
+// at 0.1-0.3 px, up to 2.7x their uniform share, while 0.5-0.8 get a quarter of it). Each
+// point's disparity is then re-estimated by Gauss-Newton on the zero-mean SSD between the
+// (2h + 1)^2 window of the left image and the right image shifted by d (linear
+// interpolation along the row), two steps from the matcher's value; points whose fit has
+// no gradient or moves more than one pixel are dropped. The disparity image keeps the
+// matcher's values.
 
 #include <opencv2/core.hpp>
 
@@ -38,6 +48,7 @@ struct DenseStereoConfig {
   double max_range_m = 20.0;
   double voxel_size_m = 0.0;  // 0 = every point (consumers downsample as they need)
   int pixel_stride = 1;
+  int refine_half_px = 0;  // sub-pixel refinement window half size (above); 0 = off
 
   template <class V>
   void Visit(V& v) {
@@ -56,6 +67,7 @@ struct DenseStereoConfig {
     v("max_range_m", max_range_m);
     v("voxel_size_m", voxel_size_m);
     v("pixel_stride", pixel_stride);
+    v("refine_half_px", refine_half_px);
   }
   void Validate() const;
 };

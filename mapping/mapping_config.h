@@ -14,12 +14,17 @@ namespace perch::mapping {
 // measured 0.11 px RMS disparity error against 0.24 px for SGBM (simulated flight at 4 m,
 // half resolution, 9x9 vs 5x5 blocks; SGBM's smoothness terms spread and lock its
 // sub-pixel errors), so the fused ground is 3 cm RMS instead of 11 cm, in 6 ms instead of
-// 15 ms. SGBM stays the default of DenseStereoConfig: it wins on general scenes with large
-// disparity ranges (Middlebury).
+// 15 ms. Its parabola sub-pixel fit still locks disparities to preferred fractions, so the
+// points are re-fitted at full resolution (refine_half_px; on the default survey the
+// flat-ground cells went from 3.6 to 1.7 cm RMS and landing precision from 0.97 to 0.99,
+// for 11 ms per keyframe in all). SGBM stays the default of DenseStereoConfig: it wins on
+// general scenes with large disparity ranges (Middlebury).
 inline DenseStereoConfig GroundStereoDefaults() {
   DenseStereoConfig config;
   config.method = StereoMethod::kBlockMatching;
   config.block_size = 9;
+  config.pixel_stride = 2;    // every 4th input pixel each way: the refinement windows overlap
+  config.refine_half_px = 6;  // 13x13 at full resolution; 7x7 was noisier than no refinement
   return config;
 }
 

@@ -3,10 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <opencv2/imgproc.hpp>
 
 #include "core/config.h"
 #include "core/error.h"
+#include "mapping/mapping_config.h"
 
 namespace perch::mapping {
 namespace {
@@ -79,6 +81,35 @@ TEST(DenseStereoTest, FrontoParallelPlaneAtTheDepthOfItsDisparity) {
     EXPECT_NEAR(min_y, -kCamera.cy * depth_m / kCamera.fy, 0.05);
     EXPECT_NEAR(max_y, (kHeight - 1 - kCamera.cy) * depth_m / kCamera.fy, 0.05);
     EXPECT_LT(min_x, 0.0f);
+  }
+}
+
+// Fronto-parallel planes at fractional disparities: block matching's parabola pulls the
+// estimates towards preferred fractions; the refinement (at full resolution, also when
+// matching at half) recovers each disparity.
+TEST(DenseStereoTest, RefinementRemovesPixelLocking) {
+  const cv::Mat left = Texture();
+  const double fb = kCamera.fx * kCamera.baseline_m;
+  for (const int downsample : {1, 2}) {
+    DenseStereoConfig config = GroundStereoDefaults();
+    config.downsample = downsample;
+    for (const double disparity : {10.0, 10.25, 10.5, 10.75}) {
+      const cv::Mat right = RightImage(left, [&](int) { return disparity; });
+      double error[2] = {0.0, 0.0};  // mean |disparity error| without and with refinement
+      for (const int refined : {0, 1}) {
+        config.refine_half_px = refined ? 6 : 0;
+        const DenseStereoResult result = DenseStereo(config, kCamera).Compute(left, right);
+        ASSERT_GT(result.cloud_rect0.size(), 10000u);
+        for (const Eigen::Vector3f& p : result.cloud_rect0) {
+          error[refined] += std::abs(fb / p.z() - disparity);
+        }
+        error[refined] /= static_cast<double>(result.cloud_rect0.size());
+      }
+      std::printf("downsample %d, d %.2f: matcher %.3f px, refined %.3f px\n", downsample,
+                  disparity, error[0], error[1]);
+      EXPECT_LT(error[1], 0.04) << downsample << " " << disparity;
+      EXPECT_LT(error[1], error[0]) << downsample << " " << disparity;
+    }
   }
 }
 

@@ -90,8 +90,9 @@ void BM_DenseStereo(benchmark::State& state) {
   mapping::DenseStereoConfig config;
   config.method = static_cast<mapping::StereoMethod>(state.range(0));
   config.downsample = static_cast<int>(state.range(1));
-  config.num_disparities = 32 * (3 - config.downsample);  // 64 at full, 32 at half resolution
+  config.num_disparities = static_cast<int>(state.range(3));
   if (config.method == mapping::StereoMethod::kBlockMatching) config.block_size = 11;
+  config.pixel_stride = 3 - config.downsample;  // about as many points at both resolutions
   config.Validate();
   const mapping::DenseStereo stereo(config, kCamera);
   const StereoPair& pair = KeyframePair();  // rendered once, outside the timing
@@ -102,15 +103,18 @@ void BM_DenseStereo(benchmark::State& state) {
   state.counters["points"] = static_cast<double>(points);
   cv::setNumThreads(-1);
 }
-// Methods: 0 sgbm, 1 sgbm_3way, 2 bm; threads: cv::setNumThreads (1 = one core).
+// Methods: 0 sgbm, 1 sgbm_3way, 2 bm; threads: cv::setNumThreads (1 = one core);
+// disparities: 32 at half resolution and 64 at full cover ranges from 0.8 m, 32 at full
+// (the pipelines' mapping default) from 1.6 m.
 BENCHMARK(BM_DenseStereo)
-    ->ArgNames({"method", "downsample", "threads"})
-    ->Args({static_cast<int>(mapping::StereoMethod::kSgbm3Way), 2, 1})
-    ->Args({static_cast<int>(mapping::StereoMethod::kSgbm3Way), 2, 2})
-    ->Args({static_cast<int>(mapping::StereoMethod::kSgbm), 2, 1})
-    ->Args({static_cast<int>(mapping::StereoMethod::kBlockMatching), 2, 1})
-    ->Args({static_cast<int>(mapping::StereoMethod::kSgbm3Way), 1, 1})
-    ->Args({static_cast<int>(mapping::StereoMethod::kBlockMatching), 1, 1})
+    ->ArgNames({"method", "downsample", "threads", "disparities"})
+    ->Args({static_cast<int>(mapping::StereoMethod::kSgbm3Way), 2, 1, 32})
+    ->Args({static_cast<int>(mapping::StereoMethod::kSgbm3Way), 2, 2, 32})
+    ->Args({static_cast<int>(mapping::StereoMethod::kSgbm), 2, 1, 32})
+    ->Args({static_cast<int>(mapping::StereoMethod::kBlockMatching), 2, 1, 32})
+    ->Args({static_cast<int>(mapping::StereoMethod::kSgbm3Way), 1, 1, 64})
+    ->Args({static_cast<int>(mapping::StereoMethod::kBlockMatching), 1, 1, 64})
+    ->Args({static_cast<int>(mapping::StereoMethod::kBlockMatching), 1, 1, 32})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
