@@ -22,7 +22,10 @@ struct SolverConfig {
   SolverType type = SolverType::kDenseSchur;
   int max_iterations = 8;
   int num_threads = 1;
-  double function_tolerance = 1e-5;
+  // Relative cost change that ends a solve. For the window 1e-4: against 1e-5 it saved a
+  // third of the update time on the default survey (4 instead of 5 iterations) and the
+  // keyframe ATE moved from 2.10 to 2.00 cm (vio) and 1.76 to 1.73 cm (vo).
+  double function_tolerance = 1e-4;
   // One thread regardless of num_threads, so equal inputs give bit-identical estimates.
   bool deterministic = true;
 

@@ -53,7 +53,7 @@ mapping:
     min_range_m: 0.3
     max_range_m: 20.0
     voxel_size_m: 0.0          # every point: 5 cm voxels cost recall (0.38 -> 0.29)
-    pixel_stride: 2            # of the matching pixels (every 4th input pixel)
+    pixel_stride: 3            # of the matching pixels (every 6th input pixel)
     refine_half_px: 6          # sub-pixel re-fit on 13x13 windows at full resolution
   voxel_map:
     voxel_size_m: 0.05
@@ -119,7 +119,7 @@ backend:
     type: dense_schur
     max_iterations: 8
     num_threads: 1
-    function_tolerance: 1.0e-5  # converged after ~3 of 8 iterations; 5 on average
+    function_tolerance: 1.0e-4  # about 4 of 8 iterations (backend/backend_config.h: why)
     deterministic: true
   batch:
     enabled: false

@@ -39,7 +39,7 @@ backend:
     type: dense_schur
     max_iterations: 8
     num_threads: 1
-    function_tolerance: 1.0e-5  # converged after ~3 of 8 iterations; 5 on average
+    function_tolerance: 1.0e-4  # about 4 of 8 iterations (backend/backend_config.h: why)
     deterministic: true
   batch:
     enabled: false

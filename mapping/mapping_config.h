@@ -23,7 +23,7 @@ inline DenseStereoConfig GroundStereoDefaults() {
   DenseStereoConfig config;
   config.method = StereoMethod::kBlockMatching;
   config.block_size = 9;
-  config.pixel_stride = 2;    // every 4th input pixel each way: the refinement windows overlap
+  config.pixel_stride = 3;    // every 6th input pixel each way: the refinement windows overlap
   config.refine_half_px = 6;  // 13x13 at full resolution; 7x7 was noisier than no refinement
   return config;
 }

@@ -26,6 +26,7 @@
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <opencv2/core/utility.hpp>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -343,6 +344,9 @@ int RunRun(const RunOptions& options) {
   const core::EurocDataset dataset(options.dataset_dir, read);
   const Flight flight = ReadFlight(dataset, options.max_frames);
   const core::StereoRigCalibration& rig = dataset.calibration();
+  // The pipeline runs its own two threads (tools/pipeline.h); OpenCV's pool on top of
+  // them only oversubscribes the cores (remap and block matching slowed down 2x).
+  cv::setNumThreads(1);
   Pipeline pipeline(config, rig, flight.imu, flight.frames.front().t_ns);
   const fs::path out_dir(options.out_dir);
   PrepareOutput(out_dir, options.force);

@@ -99,7 +99,7 @@ TEST(DenseStereoTest, RefinementRemovesPixelLocking) {
       for (const int refined : {0, 1}) {
         config.refine_half_px = refined ? 6 : 0;
         const DenseStereoResult result = DenseStereo(config, kCamera).Compute(left, right);
-        ASSERT_GT(result.cloud_rect0.size(), 10000u);
+        ASSERT_GT(result.cloud_rect0.size(), 5000u);
         for (const Eigen::Vector3f& p : result.cloud_rect0) {
           error[refined] += std::abs(fb / p.z() - disparity);
         }
