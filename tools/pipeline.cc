@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <future>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -40,6 +41,14 @@ frontend::BackendUpdate MakeUpdate(const backend::SlidingWindowSmoother& window)
     update.p_world_by_landmark_id[l.id] = l.position();
   }
   return update;
+}
+
+// The frontend's pose of its newest keyframe, which is `t_ns` right after ProcessFrame.
+std::optional<core::SE3d> NewestKeyframePose(const frontend::VisualFrontend& frontend,
+                                             int64_t t_ns) {
+  const auto& keyframes = frontend.map().keyframes();
+  if (keyframes.empty() || keyframes.back().t_ns != t_ns) return std::nullopt;
+  return keyframes.back().T_world_cam;
 }
 
 }  // namespace
@@ -159,14 +168,26 @@ void Pipeline::ProcessFrame(int64_t t_ns, const frontend::StereoImages& images) 
 
 void Pipeline::AddKeyframe(const frontend::FrameResult& result,
                            const frontend::StereoImages& rectified) {
-  JoinKeyframeJob();  // the window takes keyframes in order
+  // The window takes keyframes in order. A job still pending (this keyframe came within
+  // backend_lag_frames of the last) moves the frontend's map when it is applied, so the
+  // keyframe's guess and new landmarks move with it, as the frontend's copies did.
+  const std::optional<core::SE3d> before = NewestKeyframePose(frontend_, result.t_ns);
+  JoinKeyframeJob();
+  const std::optional<core::SE3d> after = NewestKeyframePose(frontend_, result.t_ns);
+  const core::SE3d correction =
+      before && after ? *after * before->inverse() : core::SE3d();  // identity
   ++counters_.keyframes;
   ++counters_.keyframe_reasons[frame_log_.back().keyframe_reason];
   backend::KeyframeInput input;
   input.t_ns = result.t_ns;
   input.observations = *result.observations;
   input.new_landmarks = result.new_landmarks;
-  input.T_world_body_guess = result.T_world_body;
+  const Eigen::Matrix3d R = correction.rotationMatrix();
+  for (core::NewLandmark& landmark : input.new_landmarks) {
+    landmark.p_world_initial = correction * landmark.p_world_initial;
+    landmark.covariance = R * landmark.covariance * R.transpose();
+  }
+  input.T_world_body_guess = correction * result.T_world_body;
   if (config_.backend.factors.imu.enabled && last_keyframe_t_ns_) {
     try {
       input.imu = core::CutImuSegment(imu_, *last_keyframe_t_ns_, result.t_ns);

@@ -32,8 +32,10 @@
 // the next L frames with its own estimates; the job's result (the window's poses and
 // landmarks, the gyro bias of the rotation prior) is applied before frame L + 1, or
 // before the next keyframe if that comes first. The main thread waits there if the job
-// is not done, so every output depends on L but not on thread timing. The job alone uses
-// the window, dense stereo and ICP; all bookkeeping happens on the main thread.
+// is not done, so every output depends on L but not on thread timing. A keyframe that
+// comes while a job is pending gets that job's correction on its pose guess and new
+// landmarks, as the frontend's own copies do. The job alone uses the window, dense stereo
+// and ICP; all bookkeeping happens on the main thread.
 
 #include <Eigen/Core>
 #include <cstdint>
