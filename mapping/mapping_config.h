@@ -16,9 +16,9 @@ namespace perch::mapping {
 // sub-pixel errors), so the fused ground is 3 cm RMS instead of 11 cm, in 6 ms instead of
 // 15 ms. Its parabola sub-pixel fit still locks disparities to preferred fractions, so the
 // points are re-fitted at full resolution (refine_half_px; on the default survey the
-// flat-ground cells went from 3.6 to 1.7 cm RMS and landing precision from 0.97 to 0.99,
-// for 11 ms per keyframe in all). SGBM stays the default of DenseStereoConfig: it wins on
-// general scenes with large disparity ranges (Middlebury).
+// flat-ground cells went from 3.7 to 1.7 cm RMS and landing precision from 0.971 to 0.983,
+// for 7-9 ms per keyframe in all, docs/mapping.md). SGBM stays the default of DenseStereoConfig: it
+// wins on general scenes with large disparity ranges (Middlebury).
 inline DenseStereoConfig GroundStereoDefaults() {
   DenseStereoConfig config;
   config.method = StereoMethod::kBlockMatching;

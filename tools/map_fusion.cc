@@ -1,13 +1,11 @@
 #include "tools/map_fusion.h"
 
-#include <chrono>
-
 #include "core/stopwatch.h"
 
 namespace perch::tools {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using Clock = core::SteadyClock;
 
 using core::MsSince;
 

@@ -1,7 +1,6 @@
 #include "tools/pipeline.h"
 
 #include <algorithm>
-#include <chrono>
 #include <future>
 #include <optional>
 #include <string>
@@ -19,7 +18,7 @@
 namespace perch::tools {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using Clock = core::SteadyClock;
 
 using core::MsSince;
 

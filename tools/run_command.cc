@@ -21,7 +21,6 @@
 // The config, the dataset and the initialization are checked before anything is written.
 
 #include <algorithm>
-#include <chrono>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -52,7 +51,7 @@
 namespace perch::tools {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using Clock = core::SteadyClock;
 using Json = nlohmann::json;
 namespace fs = std::filesystem;
 
@@ -219,7 +218,6 @@ struct RunSummary {
   // nothing else runs during the replay and it is the replay's wall time.
   double processing_s = 0.0;
   double wall_s = 0.0;  // the whole command
-  bool preloaded = false;
 };
 
 Json ReportJson(const RunOptions& options, const Pipeline& pipeline, const RunSummary& run,
@@ -231,7 +229,7 @@ Json ReportJson(const RunOptions& options, const Pipeline& pipeline, const RunSu
       {"flight_s", run.flight_s},
       {"processing_s", run.processing_s},
       {"wall_s", run.wall_s},
-      {"images_preloaded", run.preloaded},
+      {"images_preloaded", options.preload},
       {"real_time_factor", run.processing_s > 0.0 ? run.flight_s / run.processing_s : 0.0},
       {"counters",
        {{"frames", c.frames},
@@ -352,7 +350,6 @@ int RunRun(const RunOptions& options) {
   PrepareOutput(out_dir, options.force);
 
   RunSummary run;
-  run.preloaded = options.preload;
   std::vector<frontend::StereoImages> preloaded;
   if (options.preload) {
     ProgressReporter decoding(!options.quiet, "decoding", "decoded", "frames");

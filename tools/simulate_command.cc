@@ -3,7 +3,6 @@
 // read. The config and the command-line overrides are checked before anything is written;
 // a non-empty DIR is refused unless --force.
 
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -24,7 +23,7 @@
 namespace perch::tools {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using Clock = core::SteadyClock;
 
 struct SimulateOptions {
   std::string config_path;

@@ -1,7 +1,6 @@
 #include "frontend/visual/visual_frontend.h"
 
 #include <algorithm>
-#include <chrono>
 #include <set>
 #include <string>
 #include <vector>
@@ -14,7 +13,7 @@
 namespace perch::frontend {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using Clock = core::SteadyClock;
 
 using core::MsSince;
 

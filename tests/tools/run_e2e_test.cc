@@ -22,7 +22,7 @@ namespace fs = std::filesystem;
 // `pipeline` names a shipped config, or is a path to a .yaml file.
 nlohmann::json RunPipeline(const fs::path& flight, const std::string& pipeline, const fs::path& out,
                            const std::vector<std::string>& extra = {}) {
-  const fs::path config = pipeline.size() > 5 && pipeline.substr(pipeline.size() - 5) == ".yaml"
+  const fs::path config = fs::path(pipeline).extension() == ".yaml"
                               ? fs::path(pipeline)
                               : test::SourceDir() / "configs" / (pipeline + ".yaml");
   std::vector<std::string> args = {"--dataset", flight.string(), "--config", config.string(),
