@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -335,7 +336,23 @@ TrajectoryPlot MakePlot(const core::LoadedTrajectory& gt,
     }
     return points;
   };
-  plot.ground_truth_m = project(gt.poses);
+  // The ground truth over the span the estimates cover (an excerpt's ground truth may run
+  // far longer), all of it when nothing matched.
+  int64_t first_ns = std::numeric_limits<int64_t>::max();
+  int64_t last_ns = std::numeric_limits<int64_t>::min();
+  for (const EstimateResult& r : results) {
+    for (const core::StampedPose& pose : r.matched.ground_truth) {
+      first_ns = std::min(first_ns, pose.t_ns);
+      last_ns = std::max(last_ns, pose.t_ns);
+    }
+  }
+  core::Trajectory shown;
+  for (const core::StampedPose& pose : gt.poses) {
+    if (first_ns > last_ns || (pose.t_ns >= first_ns && pose.t_ns <= last_ns)) {
+      shown.push_back(pose);
+    }
+  }
+  plot.ground_truth_m = project(shown);
   const int64_t t0_ns = gt.poses.front().t_ns;
   for (const EstimateResult& r : results) {
     PlotSeries series{r.label + " (ATE rmse " + Short(r.ate.translation.rmse) + " m)",
