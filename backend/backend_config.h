@@ -13,13 +13,22 @@
 
 namespace perch::backend {
 
-enum class SolverType { kDenseSchur, kSparseSchur, kSparseNormalCholesky, kDenseNormalCholesky };
+enum class SolverType {
+  kDenseSchur,
+  kSparseSchur,
+  kSparseNormalCholesky,
+  kDenseNormalCholesky,
+  kWindowSchur
+};
 
 struct SolverConfig {
-  // dense_schur suits the window (the marginalization prior couples all its keyframes, so
-  // the reduced camera system is dense anyway); sparse_schur or sparse_normal_cholesky
-  // (SuiteSparse) suit the batch, whose keyframes form a long band.
-  SolverType type = SolverType::kDenseSchur;
+  // window_schur (backend/window_solver.h, perch's Levenberg-Marquardt with the landmarks
+  // eliminated and a dense reduced system) suits the window: the marginalization prior
+  // couples all its keyframes, so the reduced system is dense anyway, and it is 1.6x
+  // faster than Ceres' dense_schur on it (tools/bench/backend_bench.cc). The others are
+  // Ceres' solvers; sparse_schur or sparse_normal_cholesky (SuiteSparse) suit the batch,
+  // whose keyframes form a long band. window_schur ignores num_threads (one thread).
+  SolverType type = SolverType::kWindowSchur;
   int max_iterations = 8;
   int num_threads = 1;
   // Relative cost change that ends a solve. For the window 1e-4: against 1e-5 it saved a
@@ -35,7 +44,8 @@ struct SolverConfig {
              {{"dense_schur", SolverType::kDenseSchur},
               {"sparse_schur", SolverType::kSparseSchur},
               {"sparse_normal_cholesky", SolverType::kSparseNormalCholesky},
-              {"dense_normal_cholesky", SolverType::kDenseNormalCholesky}});
+              {"dense_normal_cholesky", SolverType::kDenseNormalCholesky},
+              {"window_schur", SolverType::kWindowSchur}});
     v("max_iterations", max_iterations);
     v("num_threads", num_threads);
     v("function_tolerance", function_tolerance);

@@ -1,6 +1,5 @@
 #include "backend/batch_smoother.h"
 
-#include <algorithm>
 #include <chrono>
 
 namespace perch::backend {
@@ -28,14 +27,14 @@ BatchReport BatchSmoother::Optimize() {
   }
   const auto start = std::chrono::steady_clock::now();
   const KeyframeGraph::Snapshot before = graph_.TakeSnapshot();
-  ceres::Solver::Summary summary;
+  SolveSummary summary;
   report.failure = graph_.SolveAndCheck(config_.batch.solver, &summary);
   report.solve_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  report.iterations = std::max(0, static_cast<int>(summary.iterations.size()) - 1);
+  report.iterations = summary.iterations;
   report.initial_cost = summary.initial_cost;
   report.final_cost = summary.final_cost;
-  report.solver_summary = summary.FullReport();
+  report.solver_summary = summary.report;
   report.ok = report.failure.empty();
   if (!report.ok) graph_.Restore(before);
   return report;

@@ -27,7 +27,7 @@ struct BatchReport {
   double initial_cost = 0.0;
   double final_cost = 0.0;
   double solve_time_s = 0.0;
-  std::string solver_summary;  // Ceres' full report (timings per stage)
+  std::string solver_summary;  // the solver's report (Ceres': timings per stage)
 };
 
 class BatchSmoother {

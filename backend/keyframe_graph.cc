@@ -1,6 +1,7 @@
 #include "backend/keyframe_graph.h"
 
 #include <ceres/covariance.h>
+#include <ceres/solver.h>
 #include <glog/logging.h>
 
 #include <cmath>
@@ -53,6 +54,8 @@ ceres::LinearSolverType CeresSolverType(SolverType type) {
       return ceres::SPARSE_NORMAL_CHOLESKY;
     case SolverType::kDenseNormalCholesky:
       return ceres::DENSE_NORMAL_CHOLESKY;
+    case SolverType::kWindowSchur:
+      break;  // not a Ceres solver
   }
   return ceres::DENSE_SCHUR;
 }
@@ -449,8 +452,19 @@ void KeyframeGraph::RemoveNewestKeyframe() {
   keyframes_.erase(newest);
 }
 
-std::string KeyframeGraph::SolveAndCheck(const SolverConfig& solver,
-                                         ceres::Solver::Summary* summary) {
+std::string KeyframeGraph::SolveAndCheck(const SolverConfig& solver, SolveSummary* summary) {
+  *summary = solver.type == SolverType::kWindowSchur
+                 ? SolveWindow(&graph_.problem(), LandmarkBlocks(),
+                               {solver.max_iterations, solver.function_tolerance})
+                 : SolveWithCeres(solver);
+  if (!summary->usable) {
+    ++counters_.failed_solves;
+    return "solver failed: " + summary->message;
+  }
+  return CheckStates();
+}
+
+SolveSummary KeyframeGraph::SolveWithCeres(const SolverConfig& solver) {
   ceres::Solver::Options options;
   options.linear_solver_type = CeresSolverType(solver.type);
   options.max_num_iterations = solver.max_iterations;
@@ -465,10 +479,7 @@ std::string KeyframeGraph::SolveAndCheck(const SolverConfig& solver,
   // independent set by ascending degree, stable in the problem's (deterministic) block
   // order, which takes the landmarks (and a few velocity blocks). An explicit
   // ParameterBlockOrdering orders each group by block address, so equal runs would round
-  // differently, and it gains little (tools/bench/backend_bench.cc, instructions per window
-  // update): landmarks only costs the same with mixed 2- and 4-row reprojection blocks
-  // (Ceres has no <4,3,6> eliminator), and with stereo split into two mono blocks the
-  // <2,3,6> eliminator saves 7% while marginalization gets slower.
+  // differently.
   const bool schur = options.linear_solver_type == ceres::DENSE_SCHUR ||
                      options.linear_solver_type == ceres::SPARSE_SCHUR;
   if (schur && NumLandmarkStates() == 0) {
@@ -477,12 +488,19 @@ std::string KeyframeGraph::SolveAndCheck(const SolverConfig& solver,
                                      ? ceres::DENSE_NORMAL_CHOLESKY
                                      : ceres::SPARSE_NORMAL_CHOLESKY;
   }
-  ceres::Solve(options, &graph_.problem(), summary);
-  if (!summary->IsSolutionUsable()) {
-    ++counters_.failed_solves;
-    return "solver failed: " + summary->message;
-  }
-  return CheckStates();
+  ceres::Solver::Summary ceres_summary;
+  ceres::Solve(options, &graph_.problem(), &ceres_summary);
+  SolveSummary summary;
+  summary.usable = ceres_summary.IsSolutionUsable();
+  summary.message = ceres_summary.message;
+  summary.iterations = std::max(0, static_cast<int>(ceres_summary.iterations.size()) - 1);
+  summary.initial_cost = ceres_summary.initial_cost;
+  summary.final_cost = ceres_summary.final_cost;
+  summary.jacobian_s = ceres_summary.jacobian_evaluation_time_in_seconds;
+  summary.residual_s = ceres_summary.residual_evaluation_time_in_seconds;
+  summary.linear_solver_s = ceres_summary.linear_solver_time_in_seconds;
+  summary.report = ceres_summary.FullReport();
+  return summary;
 }
 
 std::string KeyframeGraph::CheckStates() {

@@ -26,8 +26,6 @@
 // id once its anchor has left the window (tests/backend/synthetic_vio.h does this after
 // max_track_keyframes).
 
-#include <ceres/solver.h>
-
 #include <Eigen/Core>
 #include <array>
 #include <map>
@@ -42,6 +40,7 @@
 #include "backend/health.h"
 #include "backend/keyframe_input.h"
 #include "backend/states.h"
+#include "backend/window_solver.h"
 #include "core/calibration.h"
 #include "factors/imu_preintegration.h"
 
@@ -65,9 +64,10 @@ class KeyframeGraph {
   // Removes the newest keyframe and everything it brought (the health fallback).
   void RemoveNewestKeyframe();
 
-  // Runs the solver, then checks the result; returns an empty string when healthy, else
-  // the reason. Does not restore anything (see Snapshot / Restore).
-  std::string SolveAndCheck(const SolverConfig& solver, ceres::Solver::Summary* summary);
+  // Runs the solver (backend/window_solver.h or Ceres), then checks the result; returns an
+  // empty string when healthy, else the reason. Does not restore anything (see Snapshot /
+  // Restore).
+  std::string SolveAndCheck(const SolverConfig& solver, SolveSummary* summary);
   // Re-integrates the IMU segments whose bias estimate moved beyond the thresholds.
   void ReintegrateImu();
 
@@ -156,6 +156,7 @@ class KeyframeGraph {
   void RemoveKeyframeBlocks(KeyframeRecord* keyframe);
 
   std::string CheckStates();
+  SolveSummary SolveWithCeres(const SolverConfig& solver);
 
   BackendConfig config_;
   core::StereoRigCalibration rig_;

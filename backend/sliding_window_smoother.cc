@@ -1,6 +1,5 @@
 #include "backend/sliding_window_smoother.h"
 
-#include <algorithm>
 #include <chrono>
 
 #include "core/stopwatch.h"
@@ -28,10 +27,10 @@ UpdateReport SlidingWindowSmoother::AddKeyframe(const KeyframeInput& input) {
 
   const auto solve_start = std::chrono::steady_clock::now();
   const KeyframeGraph::Snapshot before = graph_.TakeSnapshot();
-  ceres::Solver::Summary summary;
+  SolveSummary summary;
   const std::string unhealthy = graph_.SolveAndCheck(config_.solver, &summary);
   report.solve_time_s = SecondsSince(solve_start);
-  report.iterations = std::max(0, static_cast<int>(summary.iterations.size()) - 1);
+  report.iterations = summary.iterations;
   report.initial_cost = summary.initial_cost;
   report.final_cost = summary.final_cost;
   if (!unhealthy.empty()) {

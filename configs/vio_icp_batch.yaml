@@ -114,7 +114,7 @@ backend:
     marginalization: true
     first_estimate_jacobians: true
   solver:
-    type: dense_schur
+    type: window_schur
     max_iterations: 8
     num_threads: 1
     function_tolerance: 1.0e-4  # about 4 of 8 iterations (backend/backend_config.h: why)

@@ -36,7 +36,7 @@ TEST(BackendConfigTest, VioConfigLoads) {
   EXPECT_EQ(config.window.size, 10);
   EXPECT_TRUE(config.window.marginalization);
   EXPECT_TRUE(config.window.first_estimate_jacobians);
-  EXPECT_EQ(config.solver.type, SolverType::kDenseSchur);
+  EXPECT_EQ(config.solver.type, SolverType::kWindowSchur);
   EXPECT_EQ(config.solver.max_iterations, 8);
   EXPECT_FALSE(config.batch.enabled);
   EXPECT_EQ(config.batch.solver.type, SolverType::kSparseSchur);

@@ -126,7 +126,7 @@ void RunWindow(benchmark::State& state, WindowPart part) {
   double update_s = 0.0;
   double marginalization_s = 0.0;
   int iterations = 0;
-  ceres::Solver::Summary summary;
+  backend::SolveSummary summary;
   const auto step = [&] {
     const double start = ThreadSeconds();
     graph->AddKeyframe(
@@ -136,7 +136,7 @@ void RunWindow(benchmark::State& state, WindowPart part) {
     const std::string unhealthy = graph->SolveAndCheck(config.solver, &summary);
     if (!unhealthy.empty()) state.SkipWithError(unhealthy.c_str());
     graph->ReintegrateImu();
-    iterations = std::max(0, static_cast<int>(summary.iterations.size()) - 1);
+    iterations = summary.iterations;
     const double solved = ThreadSeconds();
     if (static_cast<int>(graph->NumKeyframes()) > config.window.size) {
       graph->RemoveOldestKeyframe(true, config.window.first_estimate_jacobians);
@@ -156,7 +156,7 @@ void RunWindow(benchmark::State& state, WindowPart part) {
   double visual_factors = 0.0;
   double total_iterations = 0.0;
   // Where the solver's time goes (wall seconds from its summary, summed).
-  double preprocessor_s = 0.0, jacobian_s = 0.0, residual_s = 0.0, linear_solver_s = 0.0;
+  double jacobian_s = 0.0, residual_s = 0.0, linear_solver_s = 0.0;
   for (auto _ : state) {
     if (next == flight.inputs.size()) {
       state.PauseTiming();
@@ -170,10 +170,9 @@ void RunWindow(benchmark::State& state, WindowPart part) {
     landmarks += static_cast<double>(graph->NumLandmarkStates());
     visual_factors += graph->graph().NumFactors(FactorSource::kVisual);
     total_iterations += iterations;
-    preprocessor_s += summary.preprocessor_time_in_seconds;
-    jacobian_s += summary.jacobian_evaluation_time_in_seconds;
-    residual_s += summary.residual_evaluation_time_in_seconds;
-    linear_solver_s += summary.linear_solver_time_in_seconds;
+    jacobian_s += summary.jacobian_s;
+    residual_s += summary.residual_s;
+    linear_solver_s += summary.linear_solver_s;
   }
   const double n = static_cast<double>(update_ms.size());
   state.counters["median_update_ms"] = Median(update_ms);
@@ -181,7 +180,6 @@ void RunWindow(benchmark::State& state, WindowPart part) {
   state.counters["landmarks"] = landmarks / n;
   state.counters["reprojection_factors"] = visual_factors / n;
   state.counters["iterations"] = total_iterations / n;
-  state.counters["preprocessor_ms"] = 1e3 * preprocessor_s / n;
   state.counters["jacobian_ms"] = 1e3 * jacobian_s / n;
   state.counters["residual_ms"] = 1e3 * residual_s / n;
   state.counters["linear_solver_ms"] = 1e3 * linear_solver_s / n;
@@ -189,9 +187,11 @@ void RunWindow(benchmark::State& state, WindowPart part) {
 
 void BM_WindowUpdate(benchmark::State& state) { RunWindow(state, WindowPart::kUpdate); }
 void BM_Marginalization(benchmark::State& state) { RunWindow(state, WindowPart::kMarginalization); }
-// Arguments: backend::SolverType (0 = dense_schur, the shipped choice; 1 = sparse_schur)
-// and the stopping rule (above).
+// Arguments: backend::SolverType (4 = window_schur, the shipped choice; 0 = Ceres'
+// dense_schur, 1 = Ceres' sparse_schur) and the stopping rule (above).
 BENCHMARK(BM_WindowUpdate)
+    ->Args({static_cast<int>(backend::SolverType::kWindowSchur), 0})
+    ->Args({static_cast<int>(backend::SolverType::kWindowSchur), 1})
     ->Args({static_cast<int>(backend::SolverType::kDenseSchur), 0})
     ->Args({static_cast<int>(backend::SolverType::kDenseSchur), 1})
     ->Args({static_cast<int>(backend::SolverType::kSparseSchur), 0})
@@ -199,7 +199,7 @@ BENCHMARK(BM_WindowUpdate)
     ->Iterations(500)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Marginalization)
-    ->Args({static_cast<int>(backend::SolverType::kDenseSchur), 0})
+    ->Args({static_cast<int>(backend::SolverType::kWindowSchur), 0})
     ->UseManualTime()
     ->Iterations(500)
     ->Unit(benchmark::kMillisecond);
