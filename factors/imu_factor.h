@@ -55,7 +55,7 @@ class ImuFactor {
   // DegenerateInputError when that covariance is not positive definite.
   static ImuFactor FromPreintegration(const ImuPreintegration& preintegration);
 
-  // Autodiff cost function owning a copy of `factor`.
+  // Cost function with analytic Jacobians (ImuCostFunction) owning a copy of `factor`.
   static ceres::CostFunction* CreateCostFunction(const ImuFactor& factor);
   static ceres::CostFunction* Create(const ImuPreintegration& preintegration) {
     return CreateCostFunction(FromPreintegration(preintegration));
@@ -78,12 +78,33 @@ class ImuFactor {
 
   const PreintegratedImu& preintegrated() const { return preintegrated_; }
   const Matrix15d& sqrt_information() const { return sqrt_information_; }
+  const core::SE3d& T_body_imu() const { return T_body_imu_; }
+  const Eigen::Vector3d& g_world() const { return g_world_; }
 
  private:
   PreintegratedImu preintegrated_;
   Matrix15d sqrt_information_;
   core::SE3d T_body_imu_;
   Eigen::Vector3d g_world_;
+};
+
+// ImuFactor's residual with analytic Jacobians: the same values as autodiff of
+// ImuFactor::operator() in the solver tangent, at a tenth of its cost (Jet<32> evaluation
+// was a quarter of a window linearization). The derivation is in imu_factor.cc. As for
+// backend/analytic_reprojection_cost.h, a pose block's ambient Jacobian is returned as
+// J_tangent P^T (P the manifold's PlusJacobian, orthonormal columns), so J P = J_tangent.
+class ImuCostFunction final
+    : public ceres::SizedCostFunction<ImuFactor::kResidualSize, 7, 3, 3, 3, 7, 3, 3, 3> {
+ public:
+  explicit ImuCostFunction(const ImuFactor& factor) : factor_(factor) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+  const ImuFactor& factor() const { return factor_; }
+
+ private:
+  ImuFactor factor_;
 };
 
 template <typename T>

@@ -176,6 +176,54 @@ TEST(ImuFactorTest, GradientCheckOnTheManifolds) {
   }
 }
 
+// ImuCostFunction against autodiff of ImuFactor::operator(), in the solver tangent (J P)
+// where the ambient Jacobians legitimately differ.
+TEST(ImuFactorTest, AnalyticJacobiansEqualAutodiff) {
+  const SyntheticMotion motion = SyntheticMotion::Figure8();
+  const ImuFactor factor = ImuFactor::FromPreintegration(Preintegrate(motion, 200.0));
+  const ImuCostFunction analytic(factor);
+  const ceres::AutoDiffCostFunction<ImuFactor, 15, 7, 3, 3, 3, 7, 3, 3, 3> autodiff(
+      new ImuFactor(factor));
+  const PoseManifold pose_manifold;
+  std::mt19937 rng(5);
+  for (int point = 0; point < 8; ++point) {
+    const KeyframeBlocks i = Blocks(Perturb(TrueState(motion, kT0Ns), rng), PerturbBiases(rng));
+    const KeyframeBlocks j = Blocks(Perturb(TrueState(motion, kT1Ns), rng), PerturbBiases(rng));
+    const std::vector<const double*> parameters = Pointers(i, j);
+    const std::array<int, 8> sizes = {7, 3, 3, 3, 7, 3, 3, 3};
+    std::array<std::vector<double>, 8> J_analytic;
+    std::array<std::vector<double>, 8> J_autodiff;
+    std::array<double*, 8> analytic_pointers;
+    std::array<double*, 8> autodiff_pointers;
+    for (int b = 0; b < 8; ++b) {
+      J_analytic[b].resize(15 * sizes[b]);
+      J_autodiff[b].resize(15 * sizes[b]);
+      analytic_pointers[b] = J_analytic[b].data();
+      autodiff_pointers[b] = J_autodiff[b].data();
+    }
+    Vector15d r_analytic;
+    Vector15d r_autodiff;
+    ASSERT_TRUE(analytic.Evaluate(parameters.data(), r_analytic.data(), analytic_pointers.data()));
+    ASSERT_TRUE(autodiff.Evaluate(parameters.data(), r_autodiff.data(), autodiff_pointers.data()));
+    EXPECT_LT((r_analytic - r_autodiff).cwiseAbs().maxCoeff(),
+              1e-12 * std::max(1.0, r_autodiff.cwiseAbs().maxCoeff()));
+    for (int b = 0; b < 8; ++b) {
+      using RowMajor = Eigen::Matrix<double, 15, Eigen::Dynamic, Eigen::RowMajor>;
+      Eigen::MatrixXd tangent_analytic = Eigen::Map<RowMajor>(J_analytic[b].data(), 15, sizes[b]);
+      Eigen::MatrixXd tangent_autodiff = Eigen::Map<RowMajor>(J_autodiff[b].data(), 15, sizes[b]);
+      if (sizes[b] == 7) {
+        Eigen::Matrix<double, 7, 6, Eigen::RowMajor> P;
+        ASSERT_TRUE(pose_manifold.PlusJacobian(parameters[b], P.data()));
+        tangent_analytic = tangent_analytic * P;
+        tangent_autodiff = tangent_autodiff * P;
+      }
+      const double scale = std::max(1.0, tangent_autodiff.cwiseAbs().maxCoeff());
+      EXPECT_LT((tangent_analytic - tangent_autodiff).cwiseAbs().maxCoeff(), 1e-9 * scale)
+          << "point " << point << ", block " << b;
+    }
+  }
+}
+
 TEST(ImuFactorTest, RecoversTheEndStateInASolve) {
   const SyntheticMotion motion = SyntheticMotion::Figure8();
   const ImuPreintegration preintegration = Preintegrate(motion, 1000.0);
