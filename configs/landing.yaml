@@ -9,6 +9,7 @@ landing:
   max_slope_deg: 10.0
   max_roughness_m: 0.02   # RMS residual to the footprint's plane
   max_step_m: 0.05        # largest height jump between neighbouring cells
+  step_noise_sigmas: 0.25 # ... less this many standard errors of the jump (map noise)
   min_coverage: 0.9       # observed fraction of the footprint; below: unknown
   min_cell_points: 1      # points a cell needs to count as observed
   min_clearance_m: 0.0    # candidate sites: distance to the nearest non-safe cell

@@ -68,6 +68,7 @@ landing:
     max_slope_deg: 10.0
     max_roughness_m: 0.02
     max_step_m: 0.05
+    step_noise_sigmas: 0.25   # less this many standard errors (landing/landing_map.h)
     min_coverage: 0.9
     min_cell_points: 1
     min_clearance_m: 0.0

@@ -51,7 +51,7 @@ struct Footprint {
 
 // Plane fit and step over the observed cells in the disk around (ix, iy); see the header.
 Footprint EvaluateFootprint(const mapping::ElevationGrid& grid, const std::vector<uint8_t>& known,
-                            const Disk& disk, int ix, int iy) {
+                            const Disk& disk, double step_noise_sigmas, int ix, int iy) {
   Footprint f;
   const double cell = grid.cell_size_m();
   const double centre = grid.cell(ix, iy).mean_m;
@@ -62,6 +62,16 @@ Footprint EvaluateFootprint(const mapping::ElevationGrid& grid, const std::vecto
   const auto observed = [&](int x, int y) {
     return x >= 0 && y >= 0 && x < grid.num_x() && y < grid.num_y() && known[grid.Index(x, y)];
   };
+  const auto squared_error = [&](int x, int y) {
+    const mapping::ElevationCell& c = grid.cell(x, y);
+    return c.count > 1 ? static_cast<double>(c.variance_m2()) / c.count : 0.0;
+  };
+  const auto step = [&](int x0, int y0, int x1, int y1) {
+    const double noise =
+        step_noise_sigmas * std::sqrt(squared_error(x0, y0) + squared_error(x1, y1));
+    return std::abs(height(x0, y0) - height(x1, y1)) - noise;
+  };
+
   for (int dy = -disk.radius; dy <= disk.radius; ++dy) {
     const int w = disk.half_width[dy + disk.radius];
     const int w_below = dy > -disk.radius ? disk.half_width[dy - 1 + disk.radius] : -1;
@@ -75,10 +85,9 @@ Footprint EvaluateFootprint(const mapping::ElevationGrid& grid, const std::vecto
       normal += row * row.transpose();
       rhs += row * h;
       sum_hh += h * h;
-      if (dx > -w && observed(x - 1, y))
-        f.step_m = std::max(f.step_m, std::abs(h - height(x - 1, y)));
+      if (dx > -w && observed(x - 1, y)) f.step_m = std::max(f.step_m, step(x, y, x - 1, y));
       if (std::abs(dx) <= w_below && observed(x, y - 1)) {
-        f.step_m = std::max(f.step_m, std::abs(h - height(x, y - 1)));
+        f.step_m = std::max(f.step_m, step(x, y, x, y - 1));
       }
     }
   }
@@ -215,6 +224,7 @@ void LandingConfig::Validate() const {
                 "must be in (0, 90) (got " + Number(max_slope_deg) + ")");
   RequireConfig(max_roughness_m > 0.0, "max_roughness_m", "must be positive");
   RequireConfig(max_step_m > 0.0, "max_step_m", "must be positive");
+  RequireConfig(step_noise_sigmas >= 0.0, "step_noise_sigmas", "must be non-negative");
   RequireConfig(min_coverage > 0.0 && min_coverage <= 1.0, "min_coverage",
                 "must be in (0, 1] (got " + Number(min_coverage) + ")");
   RequireConfig(min_cell_points >= 1, "min_cell_points", "must be at least 1");
@@ -269,7 +279,7 @@ LandingMap EvaluateLanding(const mapping::ElevationGrid& grid, const LandingConf
       LandingCell& cell = map.cells[k];
       if (!known[k]) continue;  // unknown, kNoData
       cell.height_m = grid.cell(ix, iy).mean_m;
-      const Footprint f = EvaluateFootprint(grid, known, disk, ix, iy);
+      const Footprint f = EvaluateFootprint(grid, known, disk, config.step_noise_sigmas, ix, iy);
       cell.coverage = static_cast<float>(f.observed) / disk.count;
       if (cell.coverage < config.min_coverage || !f.plane_ok) {
         cell.reasons = kLowCoverage;

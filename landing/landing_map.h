@@ -10,7 +10,15 @@
 //  - slope_deg: angle between the plane normal (-b, -c, 1) and vertical (gravity);
 //  - roughness_m: RMS of the heights' residuals to that plane;
 //  - step_m: largest height difference between two 4-neighbour cells (one cell apart)
-//    that are both observed and both in the disk;
+//    that are both observed and both in the disk, less step_noise_sigmas standard errors
+//    of that difference (each cell's standard error of the mean is sqrt(variance /
+//    count); a one-point cell has none). Map noise alone makes steps: with 10 cm cells of
+//    about 1.5 cm noise, about 90 neighbour pairs per footprint and a 5 cm threshold, the
+//    largest raw difference often exceeds it on flat ground. On the default survey
+//    (true poses) precision / recall are 0.982 / 0.51 at 0 sigmas, 0.981 / 0.57 at 0.25,
+//    0.979 / 0.62 at 0.5, 0.977 / 0.67 at 1 and 0.973 / 0.70 at 2; the safe cells that
+//    appear first are plants (6 cm bumps the 13-pixel stereo window does not resolve
+//    from 5 m), so the default keeps precision at 0.98;
 //  - coverage: fraction of the disk's cells that are observed (cells beyond the grid
 //    count as unobserved).
 // Classification: unknown if the centre cell is unobserved or coverage < min_coverage
@@ -39,6 +47,7 @@ struct LandingConfig {
   double max_slope_deg = 10.0;
   double max_roughness_m = 0.02;
   double max_step_m = 0.05;
+  double step_noise_sigmas = 0.25;  // 0: raw height differences
   double min_coverage = 0.9;
   int min_cell_points = 1;
   double min_clearance_m = 0.0;
@@ -55,6 +64,7 @@ struct LandingConfig {
     v("max_slope_deg", max_slope_deg);
     v("max_roughness_m", max_roughness_m);
     v("max_step_m", max_step_m);
+    v("step_noise_sigmas", step_noise_sigmas);
     v("min_coverage", min_coverage);
     v("min_cell_points", min_cell_points);
     v("min_clearance_m", min_clearance_m);

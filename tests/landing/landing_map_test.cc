@@ -101,6 +101,43 @@ TEST(LandingMapTest, BoxEdgesAreStepsAndTheBoxIsFoundByItsHeight) {
   }
 }
 
+// Flat ground whose cells hold 4 points each, 3 cm either side of the cell height (a
+// standard error of 1.7 cm), with one cell raised by `bump_m`.
+mapping::ElevationGrid NoisyGroundWithBump(double bump_m) {
+  mapping::ElevationGridConfig config;
+  config.cell_size_m = 0.1;
+  config.size_x_m = config.size_y_m = 3.0;
+  mapping::ElevationGrid grid(config);
+  mapping::PointCloud cloud;
+  for (int iy = 0; iy < grid.num_y(); ++iy) {
+    for (int ix = 0; ix < grid.num_x(); ++ix) {
+      const double x = grid.X(ix), y = grid.Y(iy);
+      const double h = (std::abs(x) < 0.05 && std::abs(y) < 0.05) ? bump_m : 0.0;
+      for (const double offset : {-0.03, -0.03, 0.03, 0.03}) cloud.emplace_back(x, y, h + offset);
+    }
+  }
+  grid.Insert(cloud);
+  return grid;
+}
+
+TEST(LandingMapTest, StepsWithinTheMapNoiseDoNotMakeGroundUnsafe) {
+  // Raw, the 5.2 cm bump is a step over the 5 cm threshold; less 0.25 standard errors of
+  // the difference (0.25 * 2.4 cm) it is not.
+  LandingConfig raw = Config();
+  raw.step_noise_sigmas = 0.0;
+  const LandingCell& raw_bump = CellAt(EvaluateLanding(NoisyGroundWithBump(0.052), raw), 0.0, 0.0);
+  EXPECT_EQ(raw_bump.cls, CellClass::kUnsafe);
+  EXPECT_NEAR(raw_bump.step_m, 0.052, 1e-6);
+
+  const LandingCell& bump = CellAt(EvaluateLanding(NoisyGroundWithBump(0.052), Config()), 0.0, 0.0);
+  EXPECT_EQ(bump.cls, CellClass::kSafe) << ReasonText(bump, Config());
+  EXPECT_NEAR(bump.step_m, 0.052 - 0.25 * std::sqrt(2.0 * 0.0012 / 4.0), 1e-6);
+  // A 10 cm step stands well above the noise.
+  const LandingCell& rock = CellAt(EvaluateLanding(NoisyGroundWithBump(0.10), Config()), 0.0, 0.0);
+  EXPECT_EQ(rock.cls, CellClass::kUnsafe);
+  EXPECT_TRUE(rock.reasons & kStep);
+}
+
 TEST(LandingMapTest, EmptyMapIsAllUnknown) {
   mapping::ElevationGridConfig config;
   config.cell_size_m = 0.1;
