@@ -12,22 +12,28 @@ namespace {
 
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
-// A 6 x 6 m grid of 0.1 m cells with one point per cell at height(x, y).
-mapping::ElevationGrid Terrain(const std::function<double(double, double)>& height,
-                               double size_m = 6.0) {
+// A size_m x size_m grid of 0.1 m cells; add_points(x, y, cloud) adds the points of the
+// cell centred at (x, y).
+mapping::ElevationGrid Grid(
+    double size_m, const std::function<void(double, double, mapping::PointCloud*)>& add_points) {
   mapping::ElevationGridConfig config;
   config.cell_size_m = 0.1;
   config.size_x_m = config.size_y_m = size_m;
   mapping::ElevationGrid grid(config);
   mapping::PointCloud cloud;
   for (int iy = 0; iy < grid.num_y(); ++iy) {
-    for (int ix = 0; ix < grid.num_x(); ++ix) {
-      const double x = grid.X(ix), y = grid.Y(iy);
-      cloud.emplace_back(x, y, height(x, y));
-    }
+    for (int ix = 0; ix < grid.num_x(); ++ix) add_points(grid.X(ix), grid.Y(iy), &cloud);
   }
   grid.Insert(cloud);
   return grid;
+}
+
+// One point per cell at height(x, y).
+mapping::ElevationGrid Terrain(const std::function<double(double, double)>& height,
+                               double size_m = 6.0) {
+  return Grid(size_m, [&](double x, double y, mapping::PointCloud* cloud) {
+    cloud->emplace_back(x, y, height(x, y));
+  });
 }
 
 LandingConfig Config() {
@@ -104,20 +110,10 @@ TEST(LandingMapTest, BoxEdgesAreStepsAndTheBoxIsFoundByItsHeight) {
 // Flat ground whose cells hold 4 points each, 3 cm either side of the cell height (a
 // standard error of 1.7 cm), with one cell raised by `bump_m`.
 mapping::ElevationGrid NoisyGroundWithBump(double bump_m) {
-  mapping::ElevationGridConfig config;
-  config.cell_size_m = 0.1;
-  config.size_x_m = config.size_y_m = 3.0;
-  mapping::ElevationGrid grid(config);
-  mapping::PointCloud cloud;
-  for (int iy = 0; iy < grid.num_y(); ++iy) {
-    for (int ix = 0; ix < grid.num_x(); ++ix) {
-      const double x = grid.X(ix), y = grid.Y(iy);
-      const double h = (std::abs(x) < 0.05 && std::abs(y) < 0.05) ? bump_m : 0.0;
-      for (const double offset : {-0.03, -0.03, 0.03, 0.03}) cloud.emplace_back(x, y, h + offset);
-    }
-  }
-  grid.Insert(cloud);
-  return grid;
+  return Grid(3.0, [&](double x, double y, mapping::PointCloud* cloud) {
+    const double h = (std::abs(x) < 0.05 && std::abs(y) < 0.05) ? bump_m : 0.0;
+    for (const double offset : {-0.03, -0.03, 0.03, 0.03}) cloud->emplace_back(x, y, h + offset);
+  });
 }
 
 TEST(LandingMapTest, StepsWithinTheMapNoiseDoNotMakeGroundUnsafe) {
@@ -153,18 +149,10 @@ TEST(LandingMapTest, HolesMakeTheirSurroundingsUnknown) {
   mapping::ElevationGrid grid = Terrain([](double, double) { return 0.0; });
   const LandingMap full = EvaluateLanding(grid, Config());
   // A grid with a 0.5 m hole at the origin: only points outside it.
-  mapping::ElevationGridConfig config;
-  config.cell_size_m = 0.1;
-  config.size_x_m = config.size_y_m = 6.0;
-  mapping::ElevationGrid holed(config);
-  mapping::PointCloud cloud;
-  for (int iy = 0; iy < holed.num_y(); ++iy) {
-    for (int ix = 0; ix < holed.num_x(); ++ix) {
-      if (std::hypot(holed.X(ix), holed.Y(iy)) > 0.25)
-        cloud.emplace_back(holed.X(ix), holed.Y(iy), 0.0f);
-    }
-  }
-  holed.Insert(cloud);
+  const mapping::ElevationGrid holed =
+      Grid(6.0, [](double x, double y, mapping::PointCloud* cloud) {
+        if (std::hypot(x, y) > 0.25) cloud->emplace_back(x, y, 0.0);
+      });
   const LandingMap map = EvaluateLanding(holed, Config());
   EXPECT_EQ(CellAt(map, 0.0, 0.0).reasons, kNoData);
   const LandingCell& beside = CellAt(map, 0.35, 0.0);
