@@ -23,6 +23,7 @@ struct HealthCounters {
   // Normal operation.
   int64_t imu_reintegrations = 0;
   int64_t marginalizations = 0;
+  int64_t redeclared_landmarks = 0;  // long tracks continued past their anchor's removal
   int64_t marginalization_failed_residuals = 0;  // residuals that did not evaluate, left out
 };
 

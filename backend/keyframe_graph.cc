@@ -253,7 +253,8 @@ void KeyframeGraph::AddObservations(const KeyframeInput& input, KeyframeRecord* 
       ++counters_.rejected_observations;
       continue;
     }
-    if (landmarks_.count(observation.landmark_id) == 0) {
+    if (landmarks_.count(observation.landmark_id) == 0 &&
+        !RedeclareLandmark(observation.landmark_id, keyframe)) {
       ++counters_.unknown_landmark_observations;
       continue;
     }
@@ -357,6 +358,23 @@ void KeyframeGraph::RemoveObservation(LandmarkRecord* landmark, int64_t t_ns) {
   }
 }
 
+void KeyframeGraph::RetireLandmark(const LandmarkRecord& landmark) {
+  retired_[landmark.state.id] = {landmark.state.p_world, removals_};
+}
+
+bool KeyframeGraph::RedeclareLandmark(uint64_t id, KeyframeRecord* keyframe) {
+  const auto retired = retired_.find(id);
+  if (retired == retired_.end()) return false;
+  LandmarkRecord& landmark = landmarks_[id];
+  landmark.state.id = id;
+  landmark.state.anchor_t_ns = keyframe->state.t_ns;
+  landmark.state.p_world = retired->second.p_world;
+  keyframe->anchored.push_back(id);
+  retired_.erase(retired);
+  ++counters_.redeclared_landmarks;
+  return true;
+}
+
 void KeyframeGraph::EraseLandmark(uint64_t id) {
   auto it = landmarks_.find(id);
   if (it == landmarks_.end()) return;
@@ -413,7 +431,15 @@ KeyframeState KeyframeGraph::RemoveOldestKeyframe(bool marginalize, bool first_e
     counters_.marginalization_failed_residuals += result.num_failed_residuals;
   }
 
-  for (uint64_t id : keyframe.anchored) EraseLandmark(id);
+  ++removals_;
+  for (auto it = retired_.begin(); it != retired_.end();) {
+    it = it->second.removal + kRetiredKeyframes < removals_ ? retired_.erase(it) : std::next(it);
+  }
+  for (uint64_t id : keyframe.anchored) {
+    auto it = landmarks_.find(id);
+    if (it != landmarks_.end()) RetireLandmark(it->second);
+    EraseLandmark(id);
+  }
   const KeyframeState removed = keyframe.state;
   RemoveKeyframeBlocks(&keyframe);
   keyframes_.erase(oldest);

@@ -21,10 +21,13 @@
 // anchors into a prior (VINS-Mono style; its observations of other landmarks are dropped,
 // since folding them in would need those landmarks marginalized too and would densify the
 // prior), or drops its factors (and holds the new oldest pose constant as the gauge).
-// A landmark leaves with its anchor keyframe; later observations of its id count as
-// unknown_landmark_observations, so a frontend should re-declare a long track under a new
-// id once its anchor has left the window (tests/backend/synthetic_vio.h does this after
-// max_track_keyframes).
+// A landmark leaves with its anchor keyframe. If the next keyframes still observe its id
+// (a long track), it is re-declared: a new landmark state under the same id, anchored at
+// the first keyframe that observes it again and started from the retired estimate (counted
+// as redeclared_landmarks). The old observations stay in the prior, the new ones are new
+// information, so nothing is counted twice. An id not observed again within
+// kRetiredKeyframes removals is forgotten; later observations of it count as
+// unknown_landmark_observations.
 
 #include <Eigen/Core>
 #include <array>
@@ -32,6 +35,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "backend/analytic_reprojection_cost.h"
@@ -153,6 +157,10 @@ class KeyframeGraph {
   void AddVisualFactor(LandmarkRecord* landmark, LandmarkObservation* observation);
   void RemoveObservation(LandmarkRecord* landmark, int64_t t_ns);
   void EraseLandmark(uint64_t id);
+  // Remembers a landmark leaving with its anchor, so that a continuing track re-declares it.
+  void RetireLandmark(const LandmarkRecord& landmark);
+  // Re-declares a retired landmark anchored at `keyframe`; false if `id` is not retired.
+  bool RedeclareLandmark(uint64_t id, KeyframeRecord* keyframe);
   void RemoveKeyframeBlocks(KeyframeRecord* keyframe);
 
   std::string CheckStates();
@@ -164,6 +172,14 @@ class KeyframeGraph {
   FactorGraph graph_;
   std::map<int64_t, KeyframeRecord> keyframes_;  // map nodes: stable state addresses
   std::map<uint64_t, LandmarkRecord> landmarks_;
+  // Landmarks that left with their anchor: last estimate and the removal that retired them.
+  struct RetiredLandmark {
+    std::array<double, 3> p_world;
+    int64_t removal = 0;
+  };
+  static constexpr int64_t kRetiredKeyframes = 3;
+  std::unordered_map<uint64_t, RetiredLandmark> retired_;
+  int64_t removals_ = 0;
   HealthCounters counters_;
 };
 

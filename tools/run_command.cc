@@ -193,7 +193,8 @@ Json HealthJson(const backend::HealthCounters& h) {
           {"rejected_imu_segments", h.rejected_imu_segments},
           {"rejected_relative_poses", h.rejected_relative_poses},
           {"imu_reintegrations", h.imu_reintegrations},
-          {"marginalizations", h.marginalizations}};
+          {"marginalizations", h.marginalizations},
+          {"redeclared_landmarks", h.redeclared_landmarks}};
 }
 
 // ATE of each evaluated trajectory, from perch eval's report.
@@ -295,8 +296,9 @@ std::string ReportText(const Json& report) {
   out << "backend: " << h["keyframes_added"] << " keyframes added, " << h["keyframes_rejected"]
       << " rejected, " << h["rejected_observations"] << " rejected observations, "
       << h["unknown_landmark_observations"] << " unknown-landmark observations, "
-      << h["rejected_imu_segments"] << " rejected IMU segments, "
-      << c["keyframes_without_imu_segment"] << " keyframes without IMU coverage\n";
+      << h["redeclared_landmarks"] << " re-declared landmarks, " << h["rejected_imu_segments"]
+      << " rejected IMU segments, " << c["keyframes_without_imu_segment"]
+      << " keyframes without IMU coverage\n";
   for (const Json& rejection : c["backend_rejections"]) {
     out << "  dropped keyframe " << rejection.get<std::string>() << "\n";
   }

@@ -129,6 +129,18 @@ TEST(SlidingWindowSmootherTest, VisualFactorsCanBeSwitchedOffInFlight) {
   EXPECT_GT(smoother.factor_counts()[FactorSource::kImu], 0);
 }
 
+// The flight's tracks keep their ids as long as the landmark stays in view, so tracks
+// outlive their anchor keyframe's stay in the window: the window re-declares them instead
+// of dropping their later observations.
+TEST(SlidingWindowSmootherTest, LongTracksAreRedeclaredPastTheirAnchor) {
+  const test::SyntheticVio flight = MakeFlight(3);
+  const WindowRun window = RunWindow(flight, BackendConfig(), 0);
+  const HealthCounters& counters = window.smoother->counters();
+  EXPECT_GT(counters.redeclared_landmarks, 20);
+  EXPECT_EQ(counters.unknown_landmark_observations, 0);
+  EXPECT_LT(test::AlignedPositionRmse(window.estimates, flight.truth), 0.01);
+}
+
 TEST(SlidingWindowSmootherTest, DeterministicModeRepeatsBitForBit) {
   const test::SyntheticVio flight = MakeFlight(4, 1.5);
   const auto run = [&] { return RunWindow(flight, BackendConfig(), 4).estimates; };
