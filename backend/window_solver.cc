@@ -379,7 +379,9 @@ bool WindowSystem::LinearizePoseLandmark(const Residual& residual, double* cost)
   } else {
     *cost += 0.5 * r.squaredNorm();
   }
-  const Eigen::Matrix<double, kTangent + 3, kTangent + 3> JtJ = J.transpose() * J;
+  // lazyProduct: for 9x4 times 4x9 Eigen would otherwise pick its blocked GEMM, which
+  // was a fifth of a window update.
+  const Eigen::Matrix<double, kTangent + 3, kTangent + 3> JtJ = J.transpose().lazyProduct(J);
   const Eigen::Matrix<double, kTangent + 3, 1> Jtr = J.transpose() * r;
   H_.block<kTangent, kTangent>(pose.offset, pose.offset) +=
       JtJ.template topLeftCorner<kTangent, kTangent>();

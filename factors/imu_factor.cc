@@ -43,14 +43,16 @@ void WritePoseJacobian(const Matrix15d& S, const RawJacobian& raw, const double*
   Eigen::Matrix<double, 4, 3, Eigen::RowMajor> Q;
   ceres::EigenQuaternionManifold().PlusJacobian(pose + 3, Q.data());
   Eigen::Map<Eigen::Matrix<double, 15, 7, Eigen::RowMajor>> J(jacobian);
-  J.leftCols<3>() = S * raw.leftCols<3>();
-  J.rightCols<4>() = (2.0 * S * raw.rightCols<3>()) * Q.transpose();
+  // lazyProduct: Eigen would run these 15x15 by 15x3 products through its blocked GEMM.
+  J.leftCols<3>() = S.lazyProduct(raw.leftCols<3>());
+  const Eigen::Matrix<double, 15, 3> J_d = 2.0 * S.lazyProduct(raw.rightCols<3>());
+  J.rightCols<4>() = J_d.lazyProduct(Q.transpose());
 }
 
 void WriteJacobian(const Matrix15d& S, const Eigen::Matrix<double, 15, 3>& raw, double* jacobian) {
   if (jacobian == nullptr) return;
   Eigen::Map<Eigen::Matrix<double, 15, 3, Eigen::RowMajor>> J(jacobian);
-  J = S * raw;
+  J = S.lazyProduct(raw);
 }
 
 }  // namespace
