@@ -62,7 +62,7 @@ backend:
       type: sparse_schur
       max_iterations: 30
       num_threads: 1
-      function_tolerance: 1.0e-5
+      function_tolerance: 1.0e-4  # backend/backend_config.h: why
       deterministic: true
   health:
     max_gyro_bias_rad_s: 0.5
