@@ -24,7 +24,7 @@ enum class SolverType {
 struct SolverConfig {
   // window_schur (backend/window_solver.h, perch's Levenberg-Marquardt with the landmarks
   // eliminated and a dense reduced system) suits the window: the marginalization prior
-  // couples all its keyframes, so the reduced system is dense anyway, and it is 1.6x
+  // couples all its keyframes, so the reduced system is dense anyway, and it is 1.4x
   // faster than Ceres' dense_schur on it (tools/bench/backend_bench.cc). The others are
   // Ceres' solvers; sparse_schur or sparse_normal_cholesky (SuiteSparse) suit the batch,
   // whose keyframes form a long band. window_schur ignores num_threads (one thread).
