@@ -270,6 +270,7 @@ WindowSystem::WindowSystem(ceres::Problem* problem, const std::vector<double*>& 
 
 bool WindowSystem::Evaluate(const Residual& residual, bool with_jacobian, double* cost) {
   const int rows = residual.cost->num_residuals();
+  // Re-seating a Map is placement new (Eigen's documented way).
   new (&r_) Eigen::Map<Eigen::VectorXd>(r_buffer_.data(), rows);
   const size_t num_blocks = residual.parameters.size();
   jacobian_pointers_.assign(num_blocks, nullptr);
