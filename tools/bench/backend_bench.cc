@@ -243,8 +243,9 @@ void BM_BatchSmoothing(benchmark::State& state) {
     state.counters["iterations"] = report.iterations;
     state.counters["build_s"] = build_s;
     state.counters["ok"] = report.ok ? 1 : 0;
-    state.counters["window_rmse_m"] = test::PositionRmse(window_estimates, flight.truth);
-    state.counters["batch_rmse_m"] = test::PositionRmse(batch.Keyframes(), flight.truth);
+    // In mm: Google Benchmark prints 0.0097 as "9.7m" (milli), which reads like metres.
+    state.counters["window_rmse_mm"] = 1e3 * test::PositionRmse(window_estimates, flight.truth);
+    state.counters["batch_rmse_mm"] = 1e3 * test::PositionRmse(batch.Keyframes(), flight.truth);
   }
 }
 
