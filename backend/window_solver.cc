@@ -55,6 +55,7 @@ struct LandmarkSystem {
   Eigen::Matrix3d V;                                // J_l^T J_l
   Eigen::Vector3d g;                                // J_l^T r
   std::vector<std::pair<int, Coupling>> couplings;  // (variable, J_c^T J_l), top rows used
+  Eigen::Vector3d damping;                          // D_l / radius of the last step
   Eigen::Matrix3d damped_inverse;                   // (V + D_l / radius)^-1 of the last step
 };
 
@@ -434,16 +435,22 @@ bool WindowSystem::Cost(double* cost) {
   return std::isfinite(*cost);
 }
 
+// Levenberg-Marquardt's regularizer D / radius: D the diagonal of J^T J, clamped as Ceres does.
+template <class Diagonal>
+Eigen::Matrix<double, Diagonal::RowsAtCompileTime, 1> Damping(const Diagonal& diagonal,
+                                                              double radius) {
+  return diagonal.cwiseMax(kMinDiagonal).cwiseMin(kMaxDiagonal) / radius;
+}
+
 bool WindowSystem::SolveStep(double radius, Eigen::VectorXd* step, double* model_decrease) {
-  const Eigen::VectorXd dense_diagonal =
-      H_.diagonal().cwiseMax(kMinDiagonal).cwiseMin(kMaxDiagonal) / radius;
+  const Eigen::VectorXd dense_diagonal = Damping(H_.diagonal(), radius);
   Eigen::MatrixXd S = H_;
   S.diagonal() += dense_diagonal;
   Eigen::VectorXd rhs = -g_;
   for (LandmarkSystem& landmark : landmark_systems_) {
+    landmark.damping = Damping(landmark.V.diagonal(), radius);
     Eigen::Matrix3d damped = landmark.V;
-    damped.diagonal() +=
-        landmark.V.diagonal().cwiseMax(kMinDiagonal).cwiseMin(kMaxDiagonal) / radius;
+    damped.diagonal() += landmark.damping;
     landmark.damped_inverse = damped.inverse();
     weighted_couplings_.resize(landmark.couplings.size());
     for (size_t i = 0; i < landmark.couplings.size(); ++i) {
@@ -485,10 +492,8 @@ bool WindowSystem::SolveStep(double radius, Eigen::VectorXd* step, double* model
     }
     const Eigen::Vector3d d = -landmark.damped_inverse * b;
     step->segment<3>(landmarks_[l].offset) = d;
-    const Eigen::Vector3d diagonal =
-        landmark.V.diagonal().cwiseMax(kMinDiagonal).cwiseMin(kMaxDiagonal) / radius;
     g_step += landmark.g.dot(d);
-    damping += d.dot(diagonal.cwiseProduct(d));
+    damping += d.dot(landmark.damping.cwiseProduct(d));
   }
   *model_decrease = -0.5 * (g_step - damping);
   return std::isfinite(*model_decrease);

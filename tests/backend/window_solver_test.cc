@@ -270,12 +270,17 @@ struct ValidBelowOne {
   }
 };
 
-TEST(WindowSolverTest, RejectsStepsIntoStatesWhereResidualsFail) {
-  double x = 0.0;
+// Solves the one-residual ValidBelowOne problem from *x in place.
+SolveSummary SolveValidBelowOne(double* x, const WindowSolverOptions& options) {
   ceres::Problem problem;
   problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ValidBelowOne, 1, 1>(new ValidBelowOne),
-                           nullptr, &x);
-  const SolveSummary summary = SolveWindow(&problem, {}, {20, 1e-12});
+                           nullptr, x);
+  return SolveWindow(&problem, {}, options);
+}
+
+TEST(WindowSolverTest, RejectsStepsIntoStatesWhereResidualsFail) {
+  double x = 0.0;
+  const SolveSummary summary = SolveValidBelowOne(&x, {20, 1e-12});
   ASSERT_TRUE(summary.usable) << summary.message;
   EXPECT_GT(x, 0.5);
   EXPECT_LT(x, 1.0);
@@ -284,10 +289,7 @@ TEST(WindowSolverTest, RejectsStepsIntoStatesWhereResidualsFail) {
 
 TEST(WindowSolverTest, FailingInitialEvaluationIsNotUsable) {
   double x = 1.5;
-  ceres::Problem problem;
-  problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ValidBelowOne, 1, 1>(new ValidBelowOne),
-                           nullptr, &x);
-  const SolveSummary summary = SolveWindow(&problem, {}, {8, 1e-4});
+  const SolveSummary summary = SolveValidBelowOne(&x, {8, 1e-4});
   EXPECT_FALSE(summary.usable);
   EXPECT_NE(summary.message.find("initial"), std::string::npos) << summary.message;
   EXPECT_EQ(x, 1.5);
