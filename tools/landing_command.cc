@@ -77,7 +77,8 @@ void PrintComparison(std::ostream& out, const landing::LandingComparison& c) {
       << "  precision of 'safe' " << Format("%.4f", c.precision) << " (" << c.false_safe
       << " unsafe cells called safe)\n"
       << "  recall " << Format("%.4f", c.recall) << ", over observed cells "
-      << Format("%.4f", c.recall_observed) << ", coverage " << Format("%.4f", c.coverage) << "\n";
+      << Format("%.4f", c.recall_observed) << ", coverage " << Format("%.4f", c.coverage) << "\n"
+      << "  " << MissedSafeText(ComparisonJson(c)) << "\n";
 }
 
 int RunLanding(const LandingOptions& options) {

@@ -7,10 +7,12 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/stereo_rectifier.h"
 #include "landing/landing_output.h"
 #include "mapping/elevation_grid.h"
 #include "mapping/ply_io.h"
 #include "tools/pipeline.h"
+#include "tools/surveyed_ground.h"
 
 namespace perch::tools {
 namespace {
@@ -76,8 +78,28 @@ void FlatGroundErrors(const FusedMap& map, const sim::LandingTruth& truth, Json*
   surface.Write("flat_cells", json);
 }
 
-Json EvaluateFused(const FusedMap& map, const sim::LandingTruth& truth) {
-  Json json = ComparisonJson(landing::CompareWithTruth(map.landing, SafetyMaskOf(truth)));
+// The true left-camera poses every kSurveyPoseSpacingNs over the keyframes' time span: the
+// views the flight's camera frames had (20 Hz), from the ground truth.
+constexpr int64_t kSurveyPoseSpacingNs = 50'000'000;
+
+std::vector<core::SE3d> TrueCameraPoses(const core::Trajectory& ground_truth,
+                                        const core::Trajectory& keyframes,
+                                        const core::SE3d& T_body_cam) {
+  std::vector<core::SE3d> poses;
+  if (keyframes.empty()) return poses;
+  int64_t next_ns = keyframes.front().t_ns - kMaxGroundTruthDtNs;
+  for (const core::StampedPose& pose : ground_truth) {
+    if (pose.t_ns < next_ns) continue;
+    if (pose.t_ns > keyframes.back().t_ns + kMaxGroundTruthDtNs) break;
+    poses.push_back(pose.T_world_body * T_body_cam);
+    next_ns = pose.t_ns + kSurveyPoseSpacingNs;
+  }
+  return poses;
+}
+
+Json EvaluateFused(const FusedMap& map, const sim::LandingTruth& truth,
+                   const landing::SafetyMask& mask) {
+  Json json = ComparisonJson(landing::CompareWithTruth(map.landing, mask));
   FlatGroundErrors(map, truth, &json);
   json["keyframes"] = map.keyframes;
   return json;
@@ -105,12 +127,29 @@ Json ComparisonJson(const landing::LandingComparison& c) {
           {"coverage", ratio(c.coverage)},
           {"compared_cells", c.compared()},
           {"outside_cells", c.outside},
+          {"not_surveyed_cells", c.not_selected},
           {"true_safe", c.true_safe},
           {"false_safe", c.false_safe},
           {"missed_safe", c.missed_safe},
           {"true_unsafe", c.true_unsafe},
           {"unknown_truth_safe", c.unknown_truth_safe},
-          {"unknown_truth_unsafe", c.unknown_truth_unsafe}};
+          {"unknown_truth_unsafe", c.unknown_truth_unsafe},
+          {"missed_safe_by_reason",
+           {{"no_data", c.missed_no_data},
+            {"low_coverage", c.missed_low_coverage},
+            {"slope", c.missed_slope},
+            {"roughness", c.missed_roughness},
+            {"step", c.missed_step}}}};
+}
+
+std::string MissedSafeText(const Json& comparison) {
+  std::string text = "missed safe cells by reason:";
+  const char* separator = " ";
+  for (const auto& [reason, count] : comparison["missed_safe_by_reason"].items()) {
+    text += separator + reason + " " + count.dump();
+    separator = ", ";
+  }
+  return text;
 }
 
 Json WriteMapOutputs(const FusedMap& map, const core::Trajectory& keyframes,
@@ -153,8 +192,14 @@ Json EvaluateMapWithTruth(const Pipeline& pipeline, const core::Trajectory& grou
       FuseKeyframeClouds(pipeline.keyframe_clouds(), estimated_cam, config.mapping, config.landing);
   const FusedMap truly =
       FuseKeyframeClouds(pipeline.keyframe_clouds(), true_cam, config.mapping, config.landing);
-  return {{"estimated_poses", EvaluateFused(estimated, truth)},
-          {"true_poses", EvaluateFused(truly, truth)}};
+  const core::StereoRectifier& rectifier = pipeline.rectifier();
+  landing::SafetyMask mask = SafetyMaskOf(truth);
+  mask.compared = SurveyedCells(
+      truth, TrueCameraPoses(ground_truth, pipeline.keyframes(), pipeline.T_body_cam()),
+      {rectifier.width(), rectifier.height(), rectifier.fx(), rectifier.fy(), rectifier.cx(),
+       rectifier.cy(), rectifier.baseline_m()});
+  return {{"estimated_poses", EvaluateFused(estimated, truth, mask)},
+          {"true_poses", EvaluateFused(truly, truth, mask)}};
 }
 
 }  // namespace perch::tools

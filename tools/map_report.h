@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "core/trajectory.h"
 #include "core/trajectory_alignment.h"
@@ -17,6 +18,8 @@ class Pipeline;
 
 landing::SafetyMask SafetyMaskOf(const sim::LandingTruth& truth);
 nlohmann::json ComparisonJson(const landing::LandingComparison& comparison);
+// "missed safe cells by reason: no_data 12, low_coverage 3, ..." from ComparisonJson.
+std::string MissedSafeText(const nlohmann::json& comparison);
 
 // Writes into `dir`:
 //   map.ply                                           the fused voxel map (binary PLY)

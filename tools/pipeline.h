@@ -128,6 +128,8 @@ class Pipeline {
   const std::map<int64_t, mapping::PointCloud>& keyframe_clouds() const { return clouds_; }
   // The camera frame of the clouds.
   const core::SE3d& T_body_cam() const { return T_body_cam_; }
+  // The rectified stereo pair the clouds come from.
+  const core::StereoRectifier& rectifier() const { return *rectifier_; }
   // After Finish() with run.build_map: the map fused with the final keyframe poses.
   const std::optional<FusedMap>& map() const { return map_; }
 

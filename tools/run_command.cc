@@ -274,7 +274,7 @@ std::string MapText(const Json& map) {
         << " (" << t["false_safe"] << " unsafe cells called safe), recall "
         << RatioText(t["recall"]) << "; flat ground: points " << RatioText(t["flat_points_rms_m"])
         << " m RMS, cells " << RatioText(t["flat_cells_rms_m"]) << " m RMS (mean "
-        << RatioText(t["flat_cells_mean_m"]) << " m)\n";
+        << RatioText(t["flat_cells_mean_m"]) << " m)\n    " << MissedSafeText(t) << "\n";
   }
   return out.str();
 }

@@ -137,5 +137,34 @@ TEST(LandingComparisonTest, CountsCellsOutsideAndRejectsBadMasks) {
   EXPECT_THROW(CompareWithTruth(map, truth), core::InputError);
 }
 
+TEST(LandingComparisonTest, CountsMissedSafeCellsByTheirReasons) {
+  const LandingMap map = BoxMap();
+  const LandingComparison c = CompareWithTruth(map, BoxTruth());
+  // An unknown cell has exactly one reason, an unsafe one at least one; the cells along
+  // the map border lack coverage.
+  EXPECT_EQ(c.missed_low_coverage + c.missed_no_data, c.unknown_truth_safe);
+  EXPECT_GE(c.missed_step + c.missed_roughness + c.missed_slope, c.missed_safe);
+  EXPECT_GT(c.missed_low_coverage, 0);
+}
+
+TEST(LandingComparisonTest, ComparesOnlySelectedCells) {
+  const LandingMap map = BoxMap();
+  SafetyMask truth = BoxTruth();
+  const LandingComparison all = CompareWithTruth(map, truth);
+  // Select the inner 20 x 20 cells: no map border, so nothing is unknown there.
+  truth.compared.assign(truth.safe.size(), 0);
+  for (int iy = 10; iy < 30; ++iy) {
+    for (int ix = 10; ix < 30; ++ix) truth.compared[static_cast<size_t>(iy) * truth.num_x + ix] = 1;
+  }
+  const LandingComparison inner = CompareWithTruth(map, truth);
+  EXPECT_EQ(inner.compared(), 20 * 20);
+  EXPECT_EQ(inner.not_selected, 40 * 40 - 20 * 20);
+  EXPECT_EQ(inner.unknown_truth_safe, 0);
+  EXPECT_LT(inner.true_safe, all.true_safe);
+  EXPECT_GT(inner.recall, all.recall);
+  truth.compared.pop_back();
+  EXPECT_THROW(CompareWithTruth(map, truth), core::InputError);
+}
+
 }  // namespace
 }  // namespace perch::landing

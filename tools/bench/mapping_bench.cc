@@ -29,6 +29,7 @@
 #include "mapping/voxel_map.h"
 #include "sim/landing_truth.h"
 #include "sim/renderer.h"
+#include "tools/map_report.h"
 
 namespace perch {
 namespace {
@@ -198,8 +199,7 @@ void BM_SimulatedLanding(benchmark::State& state) {
   landing::LandingConfig landing_config;
   sim::LandingTruthConfig truth_config;  // same footprint and thresholds by default
   const sim::LandingTruth truth = sim::ComputeLandingTruth(DefaultScene(), truth_config);
-  const landing::SafetyMask mask{truth.num_x,      truth.num_y,      truth.config.cell_size_m,
-                                 truth.origin_x_m, truth.origin_y_m, truth.safe};
+  const landing::SafetyMask mask = tools::SafetyMaskOf(truth);
   landing::LandingComparison comparison;
   landing::LandingMap map;
   for (auto _ : state) {
