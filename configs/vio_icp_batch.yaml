@@ -52,7 +52,9 @@ mapping:
     max_range_m: 20.0
     voxel_size_m: 0.0          # every point: 5 cm voxels cost recall (0.38 -> 0.29)
     pixel_stride: 3            # of the matching pixels (every 6th input pixel)
-    refine_half_px: 6          # sub-pixel re-fit on 13x13 windows at full resolution
+    refine_half_px: 10         # sub-pixel re-fit on 21x21 windows at full resolution
+    max_residual_ratio: 1.4    # drop ground whose windows fit worse than flat ground does
+    residual_half_window: 6    # (plants); mapping/dense_stereo.h
   voxel_map:
     voxel_size_m: 0.05
     extent_m: 200.0

@@ -15,10 +15,10 @@
 //    count); a one-point cell has none). Map noise alone makes steps: with 10 cm cells of
 //    about 1.5 cm noise, about 90 neighbour pairs per footprint and a 5 cm threshold, the
 //    largest raw difference often exceeds it on flat ground. On the default survey
-//    (true poses) precision / recall are 0.982 / 0.51 at 0 sigmas, 0.981 / 0.57 at 0.25,
-//    0.979 / 0.62 at 0.5, 0.977 / 0.67 at 1 and 0.973 / 0.70 at 2; the safe cells that
-//    appear first are plants (6 cm bumps the 13-pixel stereo window does not resolve
-//    from 5 m), so the default keeps precision at 0.98;
+//    with 13x13 stereo windows (true poses, recall over the map's bounding box)
+//    precision / recall were 0.982 / 0.51 at 0 sigmas, 0.981 / 0.57 at 0.25, 0.977 /
+//    0.67 at 1 and 0.973 / 0.70 at 2; the safe cells that appear first are plants (6 cm
+//    bumps no stereo window resolves from 5 m), so the default keeps precision at 0.98;
 //  - coverage: fraction of the disk's cells that are observed (cells beyond the grid
 //    count as unobserved).
 // Classification: unknown if the centre cell is unobserved or coverage < min_coverage

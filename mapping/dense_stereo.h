@@ -24,6 +24,18 @@
 // interpolation along the row), two steps from the matcher's value; points whose fit has
 // no gradient or moves more than one pixel are dropped. The disparity image keeps the
 // matcher's values.
+//
+// Residual gate (max_residual_ratio = k > 0, with the refinement): a window on locally
+// flat ground leaves only the photometric noise as residual, while relief finer than the
+// window (plants) leaves parallax inside it that one disparity cannot fit. The residual
+// floor of a pair is the first quartile of its points' refinement residuals (mean squared
+// zero-mean residual per window pixel); a point is dropped when the mean residual of the
+// points in its neighbourhood ((2 residual_half_window + 1)^2 sampled pixels) exceeds k
+// times that floor, so ground whose windows misfit becomes unobserved, never flat. The
+// gate needs a floor: it applies only when the third quartile is within k of the first,
+// i.e. when most windows fit as flat ground does (a nadir view of ground). On views
+// where residuals spread widely (EuRoC's forward-looking room: the third quartile is
+// 6 times the first) it drops nothing, and num_points_gated is -1.
 
 #include <opencv2/core.hpp>
 
@@ -48,7 +60,9 @@ struct DenseStereoConfig {
   double max_range_m = 20.0;
   double voxel_size_m = 0.0;  // 0 = every point (consumers downsample as they need)
   int pixel_stride = 1;
-  int refine_half_px = 0;  // sub-pixel refinement window half size (above); 0 = off
+  int refine_half_px = 0;           // sub-pixel refinement window half size (above); 0 = off
+  double max_residual_ratio = 0.0;  // residual gate of refined points (above); 0 = off
+  int residual_half_window = 3;     // the gate's neighbourhood, in sampled pixels
 
   template <class V>
   void Visit(V& v) {
@@ -68,6 +82,8 @@ struct DenseStereoConfig {
     v("voxel_size_m", voxel_size_m);
     v("pixel_stride", pixel_stride);
     v("refine_half_px", refine_half_px);
+    v("max_residual_ratio", max_residual_ratio);
+    v("residual_half_window", residual_half_window);
   }
   void Validate() const;
 };
@@ -86,6 +102,7 @@ struct DenseStereoResult {
   PointCloud cloud_rect0;
   int num_valid_disparities = 0;  // pixels with a valid disparity
   int num_points_in_range = 0;    // sampled points within the range limits, before voxels
+  int num_points_gated = -1;      // of those, dropped by the residual gate; -1: gate not applied
 };
 
 class DenseStereo {

@@ -216,7 +216,9 @@ Pipeline::KeyframeJob Pipeline::RunKeyframeJob(backend::KeyframeInput input,
   job.input = std::move(input);
   if (dense_stereo_) {
     const Clock::time_point stereo_start = Clock::now();
-    job.cloud_cam = dense_stereo_->Compute(rectified.left, rectified.right).cloud_rect0;
+    mapping::DenseStereoResult stereo = dense_stereo_->Compute(rectified.left, rectified.right);
+    job.cloud_cam = std::move(stereo.cloud_rect0);
+    job.gated_points = stereo.num_points_gated;
     job.timings.emplace_back("dense stereo", MsSince(stereo_start));
   }
   if (icp_) AlignKeyframe(&job);
@@ -255,6 +257,10 @@ void Pipeline::AlignKeyframe(KeyframeJob* job) {
 
 void Pipeline::ApplyKeyframeJob(KeyframeJob job) {
   for (const auto& [stage, ms] : job.timings) timings_.Add(stage, ms);
+  if (job.gated_points >= 0) {
+    ++counters_.residual_gate_keyframes;
+    counters_.residual_gate_points += job.gated_points;
+  }
   if (job.icp) {
     ++counters_.icp_outcomes[job.icp->outcome];
     icp_log_.push_back(std::move(*job.icp));

@@ -77,6 +77,10 @@ struct PipelineCounters {
   int64_t frames_without_gyro_prior = 0;            // idem, between frames (gyro prior on)
   std::vector<std::string> backend_rejections;      // "t_ns: reason" of dropped keyframes
   std::map<std::string, int64_t> icp_outcomes;      // keyframes per frontend::IcpOutcome name
+  // Dense stereo's residual gate (mapping/dense_stereo.h): keyframe pairs it applied to and
+  // the points it dropped from them.
+  int64_t residual_gate_keyframes = 0;
+  int64_t residual_gate_points = 0;
 };
 
 // One line of the run's per-frame log.
@@ -143,6 +147,7 @@ class Pipeline {
     backend::KeyframeInput input;
     backend::UpdateReport report;
     mapping::PointCloud cloud_cam;
+    int gated_points = -1;  // DenseStereoResult::num_points_gated
     std::optional<IcpLog> icp;
     frontend::BackendUpdate update;  // when accepted
     Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();

@@ -240,7 +240,9 @@ Json ReportJson(const RunOptions& options, const Pipeline& pipeline, const RunSu
         {"keyframes_without_imu_segment", c.keyframes_without_imu_segment},
         {"frames_without_gyro_prior", c.frames_without_gyro_prior},
         {"backend_rejections", c.backend_rejections},
-        {"icp_outcomes", c.icp_outcomes}}},
+        {"icp_outcomes", c.icp_outcomes},
+        {"residual_gate_keyframes", c.residual_gate_keyframes},
+        {"residual_gate_points", c.residual_gate_points}}},
       {"backend_health", HealthJson(pipeline.window_health())},
       {"timing", TimingJson(pipeline.timings())},
       {"metrics", metrics}};
@@ -307,7 +309,11 @@ std::string ReportText(const Json& report) {
     for (const auto& [outcome, n] : c["icp_outcomes"].items()) out << " " << outcome << " " << n;
     out << "\n";
   }
-  if (report.contains("map")) out << MapText(report["map"]);
+  if (report.contains("map")) {
+    out << "dense stereo residual gate: applied to " << c["residual_gate_keyframes"] << " of "
+        << c["keyframes"] << " keyframes, " << c["residual_gate_points"] << " points dropped\n";
+    out << MapText(report["map"]);
+  }
   if (report.contains("batch")) {
     const Json& b = report["batch"];
     out << "batch smoothing: "

@@ -156,6 +156,81 @@ TEST(DenseStereoTest, RangeLimitsAndVoxelsThinTheCloud) {
   EXPECT_LT(voxels.cloud_rect0.size(), 1600u);
 }
 
+// A plane at 20 px of disparity whose disparity ripples by +-0.5 px with a 5 px period
+// inside the image box [u0, u1) x [v0, v1) (relief finer than the refinement window),
+// both images with photometric noise of 2 grey levels.
+struct RipplePair {
+  cv::Mat left, right;
+  int u0, u1, v0, v1;
+  // Whether the point's pixel lies in the box grown by `margin` pixels.
+  bool InRipple(const Eigen::Vector3f& p, int margin = 0) const {
+    const double u = kCamera.fx * p.x() / p.z() + kCamera.cx;
+    const double v = kCamera.fy * p.y() / p.z() + kCamera.cy;
+    return u >= u0 - margin && u < u1 + margin && v >= v0 - margin && v < v1 + margin;
+  }
+};
+
+RipplePair Ripple(int u0, int u1, int v0, int v1) {
+  RipplePair pair{Texture(), cv::Mat(), u0, u1, v0, v1};
+  cv::Mat map_x(pair.left.size(), CV_32F), map_y(pair.left.size(), CV_32F);
+  for (int v = 0; v < pair.left.rows; ++v) {
+    for (int u = 0; u < pair.left.cols; ++u) {
+      const bool ripple = u >= u0 && u < u1 && v >= v0 && v < v1;
+      const double d = 20.0 + (ripple ? 0.5 * std::sin(1.2566 * u) * std::sin(1.2566 * v) : 0.0);
+      map_x.at<float>(v, u) = static_cast<float>(u + d);
+      map_y.at<float>(v, u) = static_cast<float>(v);
+    }
+  }
+  cv::remap(pair.left, pair.right, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  cv::RNG rng(3);
+  for (cv::Mat* image : {&pair.left, &pair.right}) {
+    cv::Mat noise(image->size(), CV_16S);
+    rng.fill(noise, cv::RNG::NORMAL, 0, 2);
+    cv::Mat noisy;
+    cv::add(*image, noise, noisy, cv::noArray(), CV_8U);
+    *image = noisy;
+  }
+  return pair;
+}
+
+// Points inside the ripple, and farther from it than the gate's reach (its neighbourhood
+// of 6 samples, 36 px, plus half a window).
+std::pair<int, int> Split(const RipplePair& pair, const PointCloud& cloud) {
+  int inside = 0, far = 0;
+  for (const Eigen::Vector3f& p : cloud) {
+    inside += pair.InRipple(p);
+    far += !pair.InRipple(p, 50);
+  }
+  return {inside, far};
+}
+
+TEST(DenseStereoTest, ResidualGateDropsReliefFinerThanTheWindow) {
+  const RipplePair pair = Ripple(200, 400, 100, 300);
+  DenseStereoConfig config = GroundStereoDefaults();
+  ASSERT_GT(config.max_residual_ratio, 0.0);
+  const DenseStereoResult gated = DenseStereo(config, kCamera).Compute(pair.left, pair.right);
+  config.max_residual_ratio = 0.0;
+  const DenseStereoResult all = DenseStereo(config, kCamera).Compute(pair.left, pair.right);
+  EXPECT_EQ(all.num_points_gated, -1);
+  const auto [all_in, all_far] = Split(pair, all.cloud_rect0);
+  const auto [gated_in, gated_far] = Split(pair, gated.cloud_rect0);
+  ASSERT_GT(all_in, 500);
+  EXPECT_LT(gated_in, 0.1 * all_in);     // the ripple is gone
+  EXPECT_GT(gated_far, 0.99 * all_far);  // the flat plane away from it stays
+  EXPECT_EQ(gated.num_points_gated,
+            static_cast<int>(all.cloud_rect0.size() - gated.cloud_rect0.size()));
+  EXPECT_EQ(gated.num_points_in_range, all.num_points_in_range);
+}
+
+TEST(DenseStereoTest, ResidualGateNeedsMostWindowsToFit) {
+  // The ripple covers most of the image: the first quartile is no noise floor.
+  const RipplePair pair = Ripple(0, kWidth, 0, 300);
+  const DenseStereoResult result =
+      DenseStereo(GroundStereoDefaults(), kCamera).Compute(pair.left, pair.right);
+  EXPECT_EQ(result.num_points_gated, -1);
+  EXPECT_EQ(result.cloud_rect0.size(), static_cast<size_t>(result.num_points_in_range));
+}
+
 TEST(DenseStereoTest, RejectsUnusableImages) {
   const DenseStereo stereo(Config(2, 0.05), kCamera);
   const cv::Mat gray(kHeight, kWidth, CV_8U, cv::Scalar(0));
@@ -182,6 +257,11 @@ TEST(DenseStereoTest, ConfigValidationNamesTheKey) {
   EXPECT_THROW(config.Validate(), core::ConfigValueError);
   config = DenseStereoConfig();
   config.max_range_m = config.min_range_m;
+  EXPECT_THROW(config.Validate(), core::ConfigValueError);
+  config = DenseStereoConfig();
+  config.max_residual_ratio = 1.4;  // the gate needs the refinement's residuals
+  EXPECT_THROW(config.Validate(), core::ConfigValueError);
+  config.refine_half_px = 11;
   EXPECT_THROW(config.Validate(), core::ConfigValueError);
 }
 

@@ -1,6 +1,8 @@
 // Mapping and landing speed and accuracy:
 //  - BM_DenseStereo: one 752x480 keyframe (a rendered pair at 5 m over the default scene)
 //    to a voxelized cloud, per method. Target: <= 15 ms (issue 6).
+//  - BM_DenseStereoPipeline: the same pair with the pipelines' mapping defaults
+//    (refinement and residual gate included).
 //  - BM_Registration: the real LiDAR pair of ../shared/data/icp/kitti_like_scan_pair,
 //    own point_to_plane vs PCL LM-ICP (the seed's method) vs PCL GICP on the same clouds
 //    and voxel size; counters give the error against relative.txt. Targets: <= 25 ms per
@@ -24,6 +26,7 @@
 #include "landing/landing_output.h"
 #include "mapping/dense_stereo.h"
 #include "mapping/elevation_grid.h"
+#include "mapping/mapping_config.h"
 #include "mapping/ply_io.h"
 #include "mapping/registration.h"
 #include "mapping/voxel_map.h"
@@ -104,6 +107,20 @@ void BM_DenseStereo(benchmark::State& state) {
   state.counters["points"] = static_cast<double>(points);
   cv::setNumThreads(-1);
 }
+// The pipelines' dense stereo (mapping::GroundStereoDefaults: block matching at half
+// resolution, 21x21 sub-pixel refinement at full resolution, residual gate), one thread.
+void BM_DenseStereoPipeline(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const mapping::DenseStereo stereo(mapping::GroundStereoDefaults(), kCamera);
+  const StereoPair& pair = KeyframePair();
+  mapping::DenseStereoResult result;
+  for (auto _ : state) result = stereo.Compute(pair.left, pair.right);
+  state.counters["points"] = static_cast<double>(result.cloud_rect0.size());
+  state.counters["gated"] = result.num_points_gated;
+  cv::setNumThreads(-1);
+}
+BENCHMARK(BM_DenseStereoPipeline)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 // Methods: 0 sgbm, 1 sgbm_3way, 2 bm; threads: cv::setNumThreads (1 = one core);
 // disparities: 32 at half resolution and 64 at full cover ranges from 0.8 m, 32 at full
 // (the pipelines' mapping default) from 1.6 m.
