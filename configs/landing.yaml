@@ -12,6 +12,7 @@ landing:
   step_noise_sigmas: 0.25 # ... less this many standard errors of the jump (map noise)
   min_coverage: 0.9       # observed fraction of the footprint; below: unknown
   min_cell_points: 1      # points a cell needs to count as observed
+  max_rejected_fraction: 0.3  # more of a cell rejected: unknown (perch run: dense stereo's gate; clouds have none)
   min_clearance_m: 0.0    # candidate sites: distance to the nearest non-safe cell
   clearance_saturation_m: 2.0
   candidate_separation_m: 2.0

@@ -55,7 +55,7 @@ mapping:
     voxel_size_m: 0.0          # every point: 5 cm voxels cost recall (0.38 -> 0.29)
     pixel_stride: 3            # of the matching pixels (every 6th input pixel)
     refine_half_px: 10         # sub-pixel re-fit on 21x21 windows at full resolution
-    max_residual_ratio: 1.4    # drop ground whose windows fit worse than flat ground does
+    max_residual_ratio: 1.6    # drop ground whose windows fit worse than flat ground does
     residual_half_window: 6    # (plants); mapping/dense_stereo.h
   voxel_map:
     voxel_size_m: 0.05
@@ -73,6 +73,7 @@ landing:
     step_noise_sigmas: 0.25   # less this many standard errors (landing/landing_map.h)
     min_coverage: 0.9
     min_cell_points: 1
+    max_rejected_fraction: 0.3  # cells with more of their points gated by dense stereo are unknown
     min_clearance_m: 0.0
     clearance_saturation_m: 2.0
     candidate_separation_m: 2.0

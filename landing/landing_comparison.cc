@@ -19,6 +19,7 @@ void CountMissedReasons(uint8_t reasons, LandingComparison* c) {
   c->missed_slope += (reasons & kSlope) != 0;
   c->missed_roughness += (reasons & kRoughness) != 0;
   c->missed_step += (reasons & kStep) != 0;
+  c->missed_rejected += (reasons & kRejected) != 0;
 }
 
 }  // namespace

@@ -13,7 +13,7 @@
 // cells the estimate observed. A ratio without any cells to count is NaN. Truth-safe cells
 // the estimate missed are also counted by the reason bits of their estimated class (a cell
 // may have several), which says whether recall is lost to map noise (step, roughness,
-// slope) or to coverage (no data, low coverage).
+// slope) or to coverage (no data, low coverage, rejected stereo).
 
 #include <cstdint>
 #include <vector>
@@ -49,6 +49,7 @@ struct LandingComparison {
   int64_t missed_slope = 0;
   int64_t missed_roughness = 0;
   int64_t missed_step = 0;
+  int64_t missed_rejected = 0;
   double precision = 0.0;
   double recall = 0.0;
   double recall_observed = 0.0;

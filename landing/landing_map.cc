@@ -228,6 +228,8 @@ void LandingConfig::Validate() const {
   RequireConfig(min_coverage > 0.0 && min_coverage <= 1.0, "min_coverage",
                 "must be in (0, 1] (got " + Number(min_coverage) + ")");
   RequireConfig(min_cell_points >= 1, "min_cell_points", "must be at least 1");
+  RequireConfig(max_rejected_fraction >= 0.0 && max_rejected_fraction <= 1.0,
+                "max_rejected_fraction", "must be in [0, 1]");
   RequireConfig(min_clearance_m >= 0.0, "min_clearance_m", "must be non-negative");
   RequireConfig(clearance_saturation_m > 0.0, "clearance_saturation_m", "must be positive");
   RequireConfig(candidate_separation_m >= 0.0, "candidate_separation_m", "must be non-negative");
@@ -269,15 +271,21 @@ LandingMap EvaluateLanding(const mapping::ElevationGrid& grid, const LandingConf
   map.origin_y_m = grid.origin_y_m();
   map.cells.resize(grid.cells().size());
   std::vector<uint8_t> known(grid.cells().size());
+  std::vector<uint8_t> rejected(grid.cells().size());
   for (size_t i = 0; i < known.size(); ++i) {
-    known[i] = grid.cells()[i].count >= static_cast<uint32_t>(config.min_cell_points);
+    const mapping::ElevationCell& c = grid.cells()[i];
+    rejected[i] = c.rejected > config.max_rejected_fraction * (c.count + c.rejected);
+    known[i] = c.count >= static_cast<uint32_t>(config.min_cell_points) && !rejected[i];
   }
   const Disk disk = MakeDisk(config.footprint_radius_m() / grid.cell_size_m());
   for (int iy = 0; iy < map.num_y; ++iy) {
     for (int ix = 0; ix < map.num_x; ++ix) {
       const size_t k = map.Index(ix, iy);
       LandingCell& cell = map.cells[k];
-      if (!known[k]) continue;  // unknown, kNoData
+      if (!known[k]) {  // unknown
+        if (rejected[k] && grid.cells()[k].count > 0) cell.reasons = kRejected;
+        continue;
+      }
       cell.height_m = grid.cell(ix, iy).mean_m;
       const Footprint f = EvaluateFootprint(grid, known, disk, config.step_noise_sigmas, ix, iy);
       cell.coverage = static_cast<float>(f.observed) / disk.count;
@@ -337,6 +345,7 @@ std::string ReasonText(const LandingCell& cell, const LandingConfig& config) {
   std::string text;
   const auto add = [&text](const std::string& part) { text += (text.empty() ? "" : "; ") + part; };
   if (cell.reasons & kNoData) add("no data at the centre");
+  if (cell.reasons & kRejected) add("too many points at the centre rejected by the stereo");
   if (cell.reasons & kLowCoverage) {
     add("coverage " + Number(cell.coverage) + " < " + Number(config.min_coverage));
   }

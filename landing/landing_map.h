@@ -21,6 +21,9 @@
 //    bumps no stereo window resolves from 5 m), so the default keeps precision at 0.98;
 //  - coverage: fraction of the disk's cells that are observed (cells beyond the grid
 //    count as unobserved).
+// A cell counts as observed with at least min_cell_points points and at most
+// max_rejected_fraction of its points rejected (ElevationCell::rejected: dense stereo's
+// gated points, ground whose stereo windows misfit, such as plants).
 // Classification: unknown if the centre cell is unobserved or coverage < min_coverage
 // (unknown ground is never safe); otherwise unsafe if slope_deg > max_slope_deg,
 // roughness_m > max_roughness_m or step_m > max_step_m, and safe if none holds.
@@ -50,6 +53,7 @@ struct LandingConfig {
   double step_noise_sigmas = 0.25;  // 0: raw height differences
   double min_coverage = 0.9;
   int min_cell_points = 1;
+  double max_rejected_fraction = 0.3;  // of a cell's points (with rejected ones); 1 = off
   double min_clearance_m = 0.0;
   double clearance_saturation_m = 2.0;
   double candidate_separation_m = 2.0;
@@ -67,6 +71,7 @@ struct LandingConfig {
     v("step_noise_sigmas", step_noise_sigmas);
     v("min_coverage", min_coverage);
     v("min_cell_points", min_cell_points);
+    v("max_rejected_fraction", max_rejected_fraction);
     v("min_clearance_m", min_clearance_m);
     v("clearance_saturation_m", clearance_saturation_m);
     v("candidate_separation_m", candidate_separation_m);
@@ -84,6 +89,7 @@ enum CellReason : uint8_t {
   kSlope = 4,
   kRoughness = 8,
   kStep = 16,
+  kRejected = 32,  // centre cell observed, but too many of its points were rejected
 };
 
 struct LandingCell {

@@ -125,7 +125,8 @@ std::string LandingSitesJson(const LandingMap& map) {
       << ", \"low_coverage\": " << map.CountReason(kLowCoverage)
       << ", \"slope\": " << map.CountReason(kSlope)
       << ", \"roughness\": " << map.CountReason(kRoughness)
-      << ", \"step\": " << map.CountReason(kStep) << "},\n";
+      << ", \"step\": " << map.CountReason(kStep)
+      << ", \"rejected\": " << map.CountReason(kRejected) << "},\n";
   out << "  \"sites\": [";
   for (size_t i = 0; i < map.sites.size(); ++i) {
     const LandingSite& s = map.sites[i];

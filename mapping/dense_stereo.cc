@@ -118,8 +118,8 @@ Refined RefineDisparity(const cv::Mat& left, const cv::Mat& right, const cv::Mat
   return {d, residual};
 }
 
-// The residual gate (see the header) on the grid of samples (NaN disparity = none): the
-// number of samples it drops, or -1 when the pair gives it no floor.
+// The residual gate (see the header) on the grid of samples (NaN disparity = none): negates
+// the disparities it drops and returns their number, or -1 when the pair gives it no floor.
 int GateOnResidual(double ratio, int half_window, const cv::Mat& residual, cv::Mat* disparity) {
   std::vector<float> values;
   cv::Mat sum(residual.size(), CV_32F, 0.0f), count(residual.size(), CV_32F, 0.0f);
@@ -146,7 +146,7 @@ int GateOnResidual(double ratio, int half_window, const cv::Mat& residual, cv::M
     for (int c = 0; c < residual.cols; ++c) {
       float& d = disparity->at<float>(r, c);
       if (!std::isnan(d) && sum.at<float>(r, c) > max_mean * count.at<float>(r, c)) {
-        d = kNaN;
+        d = -d;
         ++dropped;
       }
     }
@@ -274,10 +274,10 @@ DenseStereoResult DenseStereo::Compute(const cv::Mat& left, const cv::Mat& right
     for (int c = 0; c < sample_disparity.cols; ++c) {
       const float disparity = sample_disparity.at<float>(r, c);
       if (std::isnan(disparity)) continue;
-      const double z = fx_baseline / disparity;
-      points.emplace_back(static_cast<float>((c * pixel_step - cx) * z / fx),
-                          static_cast<float>((r * pixel_step - cy) * z / fy),
-                          static_cast<float>(z));
+      const double z = fx_baseline / std::abs(disparity);
+      (disparity > 0.0f ? points : result.gated_rect0)
+          .emplace_back(static_cast<float>((c * pixel_step - cx) * z / fx),
+                        static_cast<float>((r * pixel_step - cy) * z / fy), static_cast<float>(z));
     }
   }
   result.cloud_rect0 = VoxelDownsample(points, config_.voxel_size_m);

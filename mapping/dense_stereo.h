@@ -31,11 +31,12 @@
 // floor of a pair is the first quartile of its points' refinement residuals (mean squared
 // zero-mean residual per window pixel); a point is dropped when the mean residual of the
 // points in its neighbourhood ((2 residual_half_window + 1)^2 sampled pixels) exceeds k
-// times that floor, so ground whose windows misfit becomes unobserved, never flat. The
-// gate needs a floor: it applies only when the third quartile is within k of the first,
-// i.e. when most windows fit as flat ground does (a nadir view of ground). On views
-// where residuals spread widely (EuRoC's forward-looking room: the third quartile is
-// 6 times the first) it drops nothing, and num_points_gated is -1.
+// times that floor (into gated_rect0), so ground whose windows misfit is not mapped as
+// flat, and the landing evaluation can count it against its cells. The gate needs a
+// floor: it applies only when the median is within k of the first quartile, i.e. when
+// most windows fit as flat ground does (a nadir view of ground). On views where residuals
+// spread widely (EuRoC's forward-looking room: the median is 1.6 times the first
+// quartile, the 90th percentile 27 times) it drops nothing, and num_points_gated is -1.
 
 #include <opencv2/core.hpp>
 
@@ -103,6 +104,9 @@ struct DenseStereoResult {
   int num_valid_disparities = 0;  // pixels with a valid disparity
   int num_points_in_range = 0;    // sampled points within the range limits, before voxels
   int num_points_gated = -1;      // of those, dropped by the residual gate; -1: gate not applied
+  // The dropped points (not voxelized): where the stereo saw ground it could not vouch
+  // for, which ElevationGrid::InsertRejected counts.
+  PointCloud gated_rect0;
 };
 
 class DenseStereo {

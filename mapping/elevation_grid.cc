@@ -63,10 +63,23 @@ void ElevationGrid::Insert(const PointCloud& cloud_world) {
   for (const Eigen::Vector3f& p : cloud_world) Add(p);
 }
 
-void ElevationGrid::Insert(const PointCloud& cloud_cam, const core::SE3d& T_world_cam) {
+template <class Visit>
+void ElevationGrid::ForEachWorldPoint(const PointCloud& cloud_cam, const core::SE3d& T_world_cam,
+                                      Visit visit) const {
   const Eigen::Matrix3f R = T_world_cam.rotationMatrix().cast<float>();
   const Eigen::Vector3f t = T_world_cam.translation().cast<float>();
-  for (const Eigen::Vector3f& p : cloud_cam) Add(R * p + t);
+  for (const Eigen::Vector3f& p : cloud_cam) visit(R * p + t);
+}
+
+void ElevationGrid::Insert(const PointCloud& cloud_cam, const core::SE3d& T_world_cam) {
+  ForEachWorldPoint(cloud_cam, T_world_cam, [this](const Eigen::Vector3f& p) { Add(p); });
+}
+
+void ElevationGrid::InsertRejected(const PointCloud& cloud_cam, const core::SE3d& T_world_cam) {
+  ForEachWorldPoint(cloud_cam, T_world_cam, [this](const Eigen::Vector3f& p) {
+    int ix, iy;
+    if (std::isfinite(p.z()) && CellOf(p.x(), p.y(), &ix, &iy)) ++cells_[Index(ix, iy)].rejected;
+  });
 }
 
 size_t ElevationGrid::num_observed() const {
@@ -109,6 +122,7 @@ struct FileNames {
   std::string min = "min.tiff";
   std::string max = "max.tiff";
   std::string count = "count.png";
+  std::string rejected = "rejected.png";
   std::string height_mm = "height_mm.png";
   std::string preview = "height_preview.png";
 
@@ -119,6 +133,7 @@ struct FileNames {
     v("min", min);
     v("max", max);
     v("count", count);
+    v("rejected", rejected);
     v("height_mm", height_mm);
     v("preview", preview);
   }
@@ -195,7 +210,7 @@ void WriteElevationGrid(const ElevationGrid& grid, const std::filesystem::path& 
                          FloatImage(grid, [](const ElevationCell& c) { return c.min_m; }));
   core::WriteImageAtomic(dir / files.max,
                          FloatImage(grid, [](const ElevationCell& c) { return c.max_m; }));
-  cv::Mat count(grid.num_y(), grid.num_x(), CV_16U);
+  cv::Mat count(grid.num_y(), grid.num_x(), CV_16U), rejected(count.size(), CV_16U);
   cv::Mat height_mm(grid.num_y(), grid.num_x(), CV_16U);
   cv::Mat normalized(grid.num_y(), grid.num_x(), CV_8U);
   const double range = any ? std::max(1e-3, static_cast<double>(hi - lo)) : 1.0;
@@ -203,6 +218,7 @@ void WriteElevationGrid(const ElevationGrid& grid, const std::filesystem::path& 
     for (int ix = 0; ix < grid.num_x(); ++ix) {
       const ElevationCell& c = grid.cell(ix, iy);
       count.at<uint16_t>(iy, ix) = static_cast<uint16_t>(std::min<uint32_t>(c.count, 65535));
+      rejected.at<uint16_t>(iy, ix) = static_cast<uint16_t>(std::min<uint32_t>(c.rejected, 65535));
       const double mm = c.observed() ? (c.mean_m - header.height_offset_m) * 1000.0 + 1.0 : 0.0;
       height_mm.at<uint16_t>(iy, ix) =
           static_cast<uint16_t>(std::clamp(std::lround(mm), 0L, 65535L));
@@ -211,6 +227,7 @@ void WriteElevationGrid(const ElevationGrid& grid, const std::filesystem::path& 
     }
   }
   core::WriteImageAtomic(dir / files.count, count);
+  core::WriteImageAtomic(dir / files.rejected, rejected);
   core::WriteImageAtomic(dir / files.height_mm, height_mm);
   cv::Mat preview;
   cv::applyColorMap(normalized, preview, cv::COLORMAP_TURBO);

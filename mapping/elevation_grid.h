@@ -39,6 +39,7 @@ struct ElevationGridConfig {
 // Height statistics of one cell (Welford's running mean and sum of squared deviations).
 struct ElevationCell {
   uint32_t count = 0;
+  uint32_t rejected = 0;  // points the sensor refused to vouch for (InsertRejected)
   float mean_m = 0.0f;
   float m2 = 0.0f;
   float min_m = std::numeric_limits<float>::infinity();
@@ -56,6 +57,9 @@ class ElevationGrid {
 
   void Insert(const PointCloud& cloud_world);
   void Insert(const PointCloud& cloud_cam, const core::SE3d& T_world_cam);
+  // Counts points in their cells' `rejected` without touching the height statistics, e.g.
+  // dense stereo's gated points (mapping/dense_stereo.h).
+  void InsertRejected(const PointCloud& cloud_cam, const core::SE3d& T_world_cam);
 
   int num_x() const { return num_x_; }
   int num_y() const { return num_y_; }
@@ -76,6 +80,9 @@ class ElevationGrid {
 
  private:
   void Add(const Eigen::Vector3f& p_world);
+  template <class Visit>
+  void ForEachWorldPoint(const PointCloud& cloud_cam, const core::SE3d& T_world_cam,
+                         Visit visit) const;
 
   ElevationGridConfig config_;
   int num_x_ = 0;
@@ -97,6 +104,7 @@ ElevationGridConfig GridCoveringCloud(const PointCloud& cloud_world, double cell
 //   elevation.yaml       grid size, cell size, origin, height offset, file list
 //   height.tiff, variance.tiff, min.tiff, max.tiff   float32 per cell, NaN where unobserved
 //   count.png            uint16 points per cell (saturated at 65535)
+//   rejected.png         uint16 rejected points per cell (saturated at 65535)
 //   height_mm.png        uint16 (height - height_offset_m) in mm + 1, 0 where unobserved
 //   height_preview.png   colour-mapped height, unobserved cells grey, north (+y) up
 // Image row iy / column ix is cell (ix, iy) in all but the preview (as landing_truth.h).

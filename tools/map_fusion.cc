@@ -11,7 +11,7 @@ using core::MsSince;
 
 }  // namespace
 
-FusedMap FuseKeyframeClouds(const std::map<int64_t, mapping::PointCloud>& clouds_cam,
+FusedMap FuseKeyframeClouds(const std::map<int64_t, KeyframeCloud>& clouds_cam,
                             const std::map<int64_t, core::SE3d>& T_world_cam,
                             const mapping::MappingConfig& mapping,
                             const landing::CloudLandingConfig& landing, StageTimings* timings) {
@@ -21,7 +21,7 @@ FusedMap FuseKeyframeClouds(const std::map<int64_t, mapping::PointCloud>& clouds
     const auto pose = T_world_cam.find(t_ns);
     if (pose == T_world_cam.end()) continue;
     const Clock::time_point start = Clock::now();
-    voxels.Insert(cloud_cam, pose->second);
+    voxels.Insert(cloud_cam.points, pose->second);
     if (timings != nullptr) timings->Add("map fusion", MsSince(start));
     ++fused.keyframes;
   }
@@ -33,7 +33,9 @@ FusedMap FuseKeyframeClouds(const std::map<int64_t, mapping::PointCloud>& clouds
       mapping::GridCoveringCloud(fused.points_world, landing.cell_size_m, landing.max_grid_size_m));
   for (const auto& [t_ns, cloud_cam] : clouds_cam) {
     const auto pose = T_world_cam.find(t_ns);
-    if (pose != T_world_cam.end()) fused.grid->Insert(cloud_cam, pose->second);
+    if (pose == T_world_cam.end()) continue;
+    fused.grid->Insert(cloud_cam.points, pose->second);
+    fused.grid->InsertRejected(cloud_cam.rejected, pose->second);
   }
   fused.landing = landing::EvaluateLanding(*fused.grid, landing.landing);
   if (timings != nullptr) timings->Add("landing evaluation", MsSince(start));

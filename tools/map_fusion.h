@@ -20,6 +20,13 @@
 
 namespace perch::tools {
 
+// A keyframe's dense stereo in the rectified left camera frame: its cloud and the points
+// the residual gate dropped (mapping::DenseStereoResult::gated_rect0).
+struct KeyframeCloud {
+  mapping::PointCloud points;
+  mapping::PointCloud rejected;
+};
+
 struct FusedMap {
   int64_t keyframes = 0;             // clouds fused (those with a pose)
   mapping::PointCloud points_world;  // voxel means
@@ -29,9 +36,10 @@ struct FusedMap {
 };
 
 // `clouds_cam` per keyframe time in the camera frame T_world_cam places; keyframes missing
-// from `T_world_cam` are skipped. Per-keyframe fusion and the landing evaluation are timed
-// into `timings` when given ("map fusion", "landing evaluation").
-FusedMap FuseKeyframeClouds(const std::map<int64_t, mapping::PointCloud>& clouds_cam,
+// from `T_world_cam` are skipped. Rejected points only count in the grid cells' `rejected`.
+// Per-keyframe fusion and the landing evaluation are timed into `timings` when given ("map fusion",
+// "landing evaluation").
+FusedMap FuseKeyframeClouds(const std::map<int64_t, KeyframeCloud>& clouds_cam,
                             const std::map<int64_t, core::SE3d>& T_world_cam,
                             const mapping::MappingConfig& mapping,
                             const landing::CloudLandingConfig& landing,

@@ -139,7 +139,8 @@ Json ComparisonJson(const landing::LandingComparison& c) {
             {"low_coverage", c.missed_low_coverage},
             {"slope", c.missed_slope},
             {"roughness", c.missed_roughness},
-            {"step", c.missed_step}}}};
+            {"step", c.missed_step},
+            {"rejected", c.missed_rejected}}}};
 }
 
 std::string MissedSafeText(const Json& comparison) {

@@ -218,6 +218,7 @@ Pipeline::KeyframeJob Pipeline::RunKeyframeJob(backend::KeyframeInput input,
     const Clock::time_point stereo_start = Clock::now();
     mapping::DenseStereoResult stereo = dense_stereo_->Compute(rectified.left, rectified.right);
     job.cloud_cam = std::move(stereo.cloud_rect0);
+    job.gated_cam = std::move(stereo.gated_rect0);
     job.gated_points = stereo.num_points_gated;
     job.timings.emplace_back("dense stereo", MsSince(stereo_start));
   }
@@ -273,7 +274,9 @@ void Pipeline::ApplyKeyframeJob(KeyframeJob job) {
     return;
   }
   last_keyframe_t_ns_ = job.input.t_ns;
-  if (config_.run.build_map) clouds_[job.input.t_ns] = std::move(job.cloud_cam);
+  if (config_.run.build_map) {
+    clouds_[job.input.t_ns] = {std::move(job.cloud_cam), std::move(job.gated_cam)};
+  }
   frontend_.UpdateFromBackend(job.update);
   if (config_.backend.batch.enabled) accepted_inputs_.push_back(std::move(job.input));
 }

@@ -129,7 +129,7 @@ class Pipeline {
   // The static initialization's state (IMU pipelines only).
   const std::optional<backend::KeyframeState>& initial_state() const { return initial_state_; }
   // Accepted keyframes' dense clouds in the rectified left camera frame (run.build_map).
-  const std::map<int64_t, mapping::PointCloud>& keyframe_clouds() const { return clouds_; }
+  const std::map<int64_t, KeyframeCloud>& keyframe_clouds() const { return clouds_; }
   // The camera frame of the clouds.
   const core::SE3d& T_body_cam() const { return T_body_cam_; }
   // The rectified stereo pair the clouds come from.
@@ -147,6 +147,7 @@ class Pipeline {
     backend::KeyframeInput input;
     backend::UpdateReport report;
     mapping::PointCloud cloud_cam;
+    mapping::PointCloud gated_cam;
     int gated_points = -1;  // DenseStereoResult::num_points_gated
     std::optional<IcpLog> icp;
     frontend::BackendUpdate update;  // when accepted
@@ -170,7 +171,7 @@ class Pipeline {
   frontend::VisualFrontend frontend_;
   std::unique_ptr<mapping::DenseStereo> dense_stereo_;  // when needed
   std::unique_ptr<frontend::IcpFrontend> icp_;          // when enabled
-  std::map<int64_t, mapping::PointCloud> clouds_;       // run.build_map
+  std::map<int64_t, KeyframeCloud> clouds_;             // run.build_map
   std::optional<FusedMap> map_;
   backend::SlidingWindowSmoother window_;
   std::optional<backend::KeyframeState> initial_state_;

@@ -164,6 +164,43 @@ TEST(LandingMapTest, HolesMakeTheirSurroundingsUnknown) {
   EXPECT_EQ(CellAt(full, 0.35, 0.0).cls, CellClass::kSafe);
 }
 
+TEST(LandingMapTest, CellsWithTooManyRejectedPointsAreUnknown) {
+  // Flat ground with 2 points per cell; the stereo also rejected 1 point (a third of the
+  // cell's) in the cells within 0.25 m of the origin, 2 (a half) within 0.15 m.
+  mapping::ElevationGrid grid = Grid(6.0, [](double x, double y, mapping::PointCloud* cloud) {
+    cloud->emplace_back(x, y, 0.0);
+    cloud->emplace_back(x, y, 0.0);
+  });
+  mapping::PointCloud rejected;
+  size_t within = 0;
+  for (int iy = 0; iy < grid.num_y(); ++iy) {
+    for (int ix = 0; ix < grid.num_x(); ++ix) {
+      const double r = std::hypot(grid.X(ix), grid.Y(iy));
+      const int n = r < 0.15 ? 2 : (r < 0.25 ? 1 : 0);
+      within += n > 0;
+      for (int k = 0; k < n; ++k) rejected.emplace_back(grid.X(ix), grid.Y(iy), 0.0);
+    }
+  }
+  grid.InsertRejected(rejected, core::SE3d());
+  const LandingMap map = EvaluateLanding(grid, Config());  // at most 0.3 rejected
+  const LandingCell& centre = CellAt(map, 0.0, 0.0);
+  EXPECT_EQ(centre.cls, CellClass::kUnknown);
+  EXPECT_EQ(centre.reasons, kRejected);
+  EXPECT_EQ(ReasonText(centre, map.config), "too many points at the centre rejected by the stereo");
+  EXPECT_EQ(map.CountReason(kRejected), within);
+  EXPECT_GT(within, 10u);
+  EXPECT_EQ(CellAt(map, 0.35, 0.0).reasons, kLowCoverage);  // its footprint holds them
+  EXPECT_EQ(CellAt(map, 1.5, 0.0).cls, CellClass::kSafe);
+  LandingConfig tolerant = Config();
+  tolerant.max_rejected_fraction = 0.4;  // keeps the cells with 1 of 3 rejected
+  const LandingMap tolerant_map = EvaluateLanding(grid, tolerant);
+  EXPECT_GT(tolerant_map.CountReason(kRejected), 0u);
+  EXPECT_LT(tolerant_map.CountReason(kRejected), within);
+  tolerant.max_rejected_fraction = 1.0;
+  EXPECT_EQ(EvaluateLanding(grid, tolerant).CountReason(kRejected), 0u);
+  EXPECT_EQ(CellAt(EvaluateLanding(grid, tolerant), 0.0, 0.0).cls, CellClass::kSafe);
+}
+
 TEST(LandingMapTest, ClearanceIsTheDistanceToTheNearestCellThatIsNotSafe) {
   const auto pole = [](double x, double y) { return std::hypot(x - 0.5, y) < 0.1 ? 1.0 : 0.0; };
   const LandingMap map = EvaluateLanding(Terrain(pole, 10.0), Config());

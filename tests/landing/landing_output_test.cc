@@ -142,7 +142,7 @@ TEST(LandingComparisonTest, CountsMissedSafeCellsByTheirReasons) {
   const LandingComparison c = CompareWithTruth(map, BoxTruth());
   // An unknown cell has exactly one reason, an unsafe one at least one; the cells along
   // the map border lack coverage.
-  EXPECT_EQ(c.missed_low_coverage + c.missed_no_data, c.unknown_truth_safe);
+  EXPECT_EQ(c.missed_low_coverage + c.missed_no_data + c.missed_rejected, c.unknown_truth_safe);
   EXPECT_GE(c.missed_step + c.missed_roughness + c.missed_slope, c.missed_safe);
   EXPECT_GT(c.missed_low_coverage, 0);
 }

@@ -219,6 +219,8 @@ TEST(DenseStereoTest, ResidualGateDropsReliefFinerThanTheWindow) {
   EXPECT_GT(gated_far, 0.99 * all_far);  // the flat plane away from it stays
   EXPECT_EQ(gated.num_points_gated,
             static_cast<int>(all.cloud_rect0.size() - gated.cloud_rect0.size()));
+  EXPECT_EQ(gated.gated_rect0.size(), static_cast<size_t>(gated.num_points_gated));
+  EXPECT_GT(Split(pair, gated.gated_rect0).first, 0.9 * all_in);  // the dropped ripple
   EXPECT_EQ(gated.num_points_in_range, all.num_points_in_range);
 }
 

@@ -67,6 +67,12 @@ TEST(ElevationGridTest, CellStatisticsOfHeights) {
                           Eigen::Vector3d(1.0, 0.0, 6.0)));
   EXPECT_EQ(posed.cell(2, 1).count, 1u);
   EXPECT_NEAR(posed.cell(2, 1).mean_m, 1.0f, 1e-5f);
+  // Rejected points are counted apart and leave the heights alone.
+  grid.InsertRejected({{0.1f, 0.1f, 9.0f}, {0.2f, 0.0f, 9.0f}, {9.0f, 0.0f, 0.0f}}, core::SE3d());
+  EXPECT_EQ(grid.cell(1, 1).rejected, 2u);
+  EXPECT_EQ(grid.cell(1, 1).count, 3u);
+  EXPECT_FLOAT_EQ(grid.cell(1, 1).mean_m, 7.0f / 3.0f);
+  EXPECT_EQ(grid.points_inserted(), 4);
 }
 
 TEST(ElevationGridTest, GridCoveringCloudSpansTheBoundingBox) {
@@ -101,6 +107,9 @@ TEST(ElevationGridTest, WritesImagesAndHeader) {
   EXPECT_EQ(mm.at<uint16_t>(0, 1), 0);
   const cv::Mat count = cv::imread((dir / "count.png").string(), cv::IMREAD_UNCHANGED);
   EXPECT_EQ(count.at<uint16_t>(1, 3), 1);
+  const cv::Mat rejected = cv::imread((dir / "rejected.png").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(rejected.type(), CV_16U);
+  EXPECT_EQ(rejected.at<uint16_t>(1, 3), 0);
   const cv::Mat preview = cv::imread((dir / "height_preview.png").string());
   EXPECT_EQ(preview.size(), cv::Size(4, 2));
   std::ifstream in(dir / "elevation.yaml");
