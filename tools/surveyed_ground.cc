@@ -22,11 +22,13 @@ void MarkImaged(const sim::LandingTruth& truth, const core::SE3d& T_world_left,
                 const RectifiedPair& pair, std::vector<uint8_t>* imaged) {
   const Eigen::Vector3d c = T_world_left.translation();
   const double cell = truth.config.cell_size_m;
-  const int cx = std::clamp(static_cast<int>(std::lround((c.x() - truth.origin_x_m) / cell)), 0,
-                            truth.num_x - 1);
-  const int cy = std::clamp(static_cast<int>(std::lround((c.y() - truth.origin_y_m) / cell)), 0,
-                            truth.num_y - 1);
-  const double ground_m = truth.height_m[truth.Index(cx, cy)];
+  // The grid index nearest to a coordinate, clamped to the grid.
+  const auto index = [cell](double value, double origin, int n) {
+    return std::clamp(static_cast<int>(std::lround((value - origin) / cell)), 0, n - 1);
+  };
+  const size_t below = truth.Index(index(c.x(), truth.origin_x_m, truth.num_x),
+                                   index(c.y(), truth.origin_y_m, truth.num_y));
+  const double ground_m = truth.height_m[below];
   // The x-y box of the view on level ground at the height below the camera.
   double x0 = c.x(), x1 = c.x(), y0 = c.y(), y1 = c.y();
   for (const double u : {0.0, pair.width - 1.0}) {
@@ -40,9 +42,6 @@ void MarkImaged(const sim::LandingTruth& truth, const core::SE3d& T_world_left,
       y0 = std::min(y0, p.y()), y1 = std::max(y1, p.y());
     }
   }
-  const auto index = [&](double value, double origin, int n) {
-    return std::clamp(static_cast<int>(std::floor((value - origin) / cell)), 0, n - 1);
-  };
   const core::SE3d T_left_world = T_world_left.inverse();
   const int ix0 = index(x0 - kReliefMarginM, truth.origin_x_m, truth.num_x);
   const int ix1 = index(x1 + kReliefMarginM, truth.origin_x_m, truth.num_x);
