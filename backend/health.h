@@ -22,6 +22,7 @@ struct HealthCounters {
   int64_t rejected_relative_poses = 0;        // unknown keyframe, bad information
   // Normal operation.
   int64_t imu_reintegrations = 0;
+  int64_t fixed_from_relative_poses = 0;  // loop closures to keyframes out of the window
   int64_t marginalizations = 0;
   int64_t redeclared_landmarks = 0;  // long tracks continued past their anchor's removal
   int64_t marginalization_failed_residuals = 0;  // residuals that did not evaluate, left out

@@ -281,23 +281,36 @@ void KeyframeGraph::AddRelativePoses(const KeyframeInput& input) {
   for (const core::RelativePoseMeasurement& measurement : input.relative_poses) {
     const FactorSource source =
         measurement.source == "visual" ? FactorSource::kVisual : FactorSource::kIcp;
-    if (!HasKeyframe(measurement.t_from_ns) || !HasKeyframe(measurement.t_to_ns) ||
+    // A loop closure whose `from` keyframe left the window holds it at T_world_from.
+    const bool fixed_from =
+        !HasKeyframe(measurement.t_from_ns) && measurement.T_world_from.has_value();
+    if ((!HasKeyframe(measurement.t_from_ns) && !fixed_from) || !HasKeyframe(measurement.t_to_ns) ||
         measurement.t_from_ns == measurement.t_to_ns || !IsFinitePose(measurement.T_from_to) ||
-        !measurement.information.allFinite()) {
+        !measurement.information.allFinite() ||
+        (fixed_from && !IsFinitePose(*measurement.T_world_from))) {
       ++counters_.rejected_relative_poses;
       continue;
     }
+    const core::Matrix6d information =
+        measurement.information * config_.factors.icp.information_scale;
+    double* pose_to = keyframes_.at(measurement.t_to_ns).state.pose.data();
     std::unique_ptr<ceres::CostFunction> cost;
     try {
-      cost.reset(factors::RelativePoseFactor::Create(
-          measurement.T_from_to, measurement.information * config_.factors.icp.information_scale));
+      cost.reset(fixed_from
+                     ? factors::RelativePoseFactor::CreateFromFixed(
+                           *measurement.T_world_from, measurement.T_from_to, information)
+                     : factors::RelativePoseFactor::Create(measurement.T_from_to, information));
     } catch (const core::DegenerateInputError&) {
       ++counters_.rejected_relative_poses;
       continue;
     }
-    graph_.AddFactor(source, std::move(cost), MakeLossPtr(config_.factors.icp.loss),
-                     {keyframes_.at(measurement.t_from_ns).state.pose.data(),
-                      keyframes_.at(measurement.t_to_ns).state.pose.data()});
+    if (fixed_from) {
+      ++counters_.fixed_from_relative_poses;
+      graph_.AddFactor(source, std::move(cost), MakeLossPtr(config_.factors.icp.loss), {pose_to});
+    } else {
+      graph_.AddFactor(source, std::move(cost), MakeLossPtr(config_.factors.icp.loss),
+                       {keyframes_.at(measurement.t_from_ns).state.pose.data(), pose_to});
+    }
   }
 }
 

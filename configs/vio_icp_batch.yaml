@@ -20,6 +20,12 @@ icp:
   max_rms_m: 0.1
   max_correction_m: 0.3        # farther from the estimate: a wrong minimum, dropped
   max_correction_deg: 3.0
+  # Loop closures: also align to the archived keyframe nearest in the world (cloud
+  # centroids within 2 m, at least 20 s older) and its 2 neighbours in time, with the
+  # ground texture; this is what lowers drift (frontend/icp/icp_frontend.h).
+  loop_max_distance_m: 2.0
+  loop_min_age_s: 20.0
+  loop_target_keyframes: 3
   registration:
     method: point_to_plane     # point_to_plane | pcl_nl_icp | pcl_gicp
     voxel_size_m: 0.1
@@ -35,6 +41,7 @@ icp:
     min_inliers: 50
     min_inlier_fraction: 0.2
     min_sigma_m: 0.01
+    intensity_weight_m: 0.012  # loop closures align texture: a gray level weighs as 12 mm
     degeneracy:
       min_eigenvalue_ratio: 0.02
       min_eigenvalue: 0.001
@@ -55,6 +62,7 @@ mapping:
     refine_half_px: 10         # sub-pixel re-fit on 21x21 windows at full resolution
     max_residual_ratio: 1.6    # drop ground whose windows fit worse than flat ground does
     residual_half_window: 6    # (plants); mapping/dense_stereo.h
+    intensity_blur_px: 3.0     # points' gray levels from the blurred image (photometric ICP)
   voxel_map:
     voxel_size_m: 0.05
     extent_m: 200.0

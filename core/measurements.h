@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,10 @@ struct RelativePoseMeasurement {
   SE3d T_from_to;
   Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Zero();
   std::string source;  // producer name for reports, e.g. "icp"
+  // A loop closure to a keyframe that may have left the sliding window: the pose of
+  // `from` the measurement was made against. A backend that no longer estimates `from`
+  // holds it there; one that does (the batch smoother) ignores this.
+  std::optional<SE3d> T_world_from;
 };
 
 // One image measurement of a landmark in camera `camera_index` (0 = left, 1 = right).

@@ -42,6 +42,11 @@ class RelativePoseFactor {
   static ceres::CostFunction* Create(const core::SE3d& T_i_j_measured,
                                      const core::Matrix6d& information);
   static ceres::CostFunction* Create(const core::RelativePoseMeasurement& measurement);
+  // The same factor with pose i held at T_world_i (a loop closure to a keyframe that is no
+  // longer estimated), one parameter block [pose_world_j (7)].
+  static ceres::CostFunction* CreateFromFixed(const core::SE3d& T_world_i,
+                                              const core::SE3d& T_i_j_measured,
+                                              const core::Matrix6d& information);
 
   template <typename T>
   bool operator()(const T* pose_world_i, const T* pose_world_j, T* residual_ptr) const {

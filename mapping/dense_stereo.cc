@@ -52,6 +52,8 @@ void DenseStereoConfig::Validate() const {
                     std::to_string(max_residual_ratio) + ")");
   RequireConfig(residual_half_window >= 0, "residual_half_window",
                 "must be non-negative (got " + std::to_string(residual_half_window) + ")");
+  RequireConfig(intensity_blur_px >= 0.0, "intensity_blur_px",
+                "must be non-negative (got " + std::to_string(intensity_blur_px) + ")");
 }
 
 namespace {
@@ -190,6 +192,18 @@ DenseStereo::DenseStereo(const DenseStereoConfig& config, const RectifiedStereoC
 
 DenseStereo::~DenseStereo() = default;
 
+namespace {
+
+// The gray levels points take (CV_32F): `image` blurred by a Gaussian of sigma_px.
+cv::Mat Shading(const cv::Mat& image, double sigma_px) {
+  cv::Mat shade;
+  image.convertTo(shade, CV_32F);
+  if (sigma_px > 0.0) cv::GaussianBlur(shade, shade, cv::Size(), sigma_px, sigma_px);
+  return shade;
+}
+
+}  // namespace
+
 DenseStereoResult DenseStereo::Compute(const cv::Mat& left, const cv::Mat& right) const {
   if (left.empty() || right.empty()) throw core::InputError("dense stereo: empty image");
   if (left.type() != CV_8UC1 || right.type() != CV_8UC1) {
@@ -268,19 +282,29 @@ DenseStereoResult DenseStereo::Compute(const cv::Mat& left, const cv::Mat& right
   // Sample (r, c) is matching pixel (stride c, stride r), at the input resolution when
   // refined.
   const int pixel_step = stride * s / point_scale;
+  const cv::Mat shade = Shading(point_scale == 1 ? left : left_s, config_.intensity_blur_px);
   PointCloud points;
+  Intensities intensities;
   points.reserve(static_cast<size_t>(result.num_points_in_range));
+  intensities.reserve(static_cast<size_t>(result.num_points_in_range));
   for (int r = 0; r < sample_disparity.rows; ++r) {
     for (int c = 0; c < sample_disparity.cols; ++c) {
       const float disparity = sample_disparity.at<float>(r, c);
       if (std::isnan(disparity)) continue;
       const double z = fx_baseline / std::abs(disparity);
-      (disparity > 0.0f ? points : result.gated_rect0)
-          .emplace_back(static_cast<float>((c * pixel_step - cx) * z / fx),
-                        static_cast<float>((r * pixel_step - cy) * z / fy), static_cast<float>(z));
+      const Eigen::Vector3f p(static_cast<float>((c * pixel_step - cx) * z / fx),
+                              static_cast<float>((r * pixel_step - cy) * z / fy),
+                              static_cast<float>(z));
+      if (disparity < 0.0f) {
+        result.gated_rect0.push_back(p);
+        continue;
+      }
+      points.push_back(p);
+      intensities.push_back(shade.at<float>(r * pixel_step, c * pixel_step));
     }
   }
-  result.cloud_rect0 = VoxelDownsample(points, config_.voxel_size_m);
+  result.cloud_rect0 =
+      VoxelDownsample(points, intensities, config_.voxel_size_m, &result.intensity_rect0);
   return result;
 }
 

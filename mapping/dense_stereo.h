@@ -37,6 +37,11 @@
 // most windows fit as flat ground does (a nadir view of ground). On views where residuals
 // spread widely (EuRoC's forward-looking room: the median is 1.6 times the first
 // quartile, the 90th percentile 27 times) it drops nothing, and num_points_gated is -1.
+//
+// Intensities: each point's gray level is the left image, blurred by a Gaussian of
+// intensity_blur_px (at the resolution the point comes from; 0 = none), at its pixel. The
+// blur makes the gray level a smooth function of position at the scale of the ICP voxels,
+// which photometric registration (mapping/plane_target.h) needs to take gradients.
 
 #include <opencv2/core.hpp>
 
@@ -64,6 +69,7 @@ struct DenseStereoConfig {
   int refine_half_px = 0;           // sub-pixel refinement window half size (above); 0 = off
   double max_residual_ratio = 0.0;  // residual gate of refined points (above); 0 = off
   int residual_half_window = 3;     // the gate's neighbourhood, in sampled pixels
+  double intensity_blur_px = 3.0;   // sigma of the blur before points take their gray level
 
   template <class V>
   void Visit(V& v) {
@@ -85,6 +91,7 @@ struct DenseStereoConfig {
     v("refine_half_px", refine_half_px);
     v("max_residual_ratio", max_residual_ratio);
     v("residual_half_window", residual_half_window);
+    v("intensity_blur_px", intensity_blur_px);
   }
   void Validate() const;
 };
@@ -101,6 +108,7 @@ struct RectifiedStereoCamera {
 struct DenseStereoResult {
   cv::Mat disparity_px;  // CV_32F at the matching resolution, 0 = invalid
   PointCloud cloud_rect0;
+  Intensities intensity_rect0;    // one gray level per point of cloud_rect0
   int num_valid_disparities = 0;  // pixels with a valid disparity
   int num_points_in_range = 0;    // sampled points within the range limits, before voxels
   int num_points_gated = -1;      // of those, dropped by the residual gate; -1: gate not applied

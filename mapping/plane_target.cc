@@ -2,47 +2,106 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <string>
+#include <utility>
+
+#include "core/error.h"
 
 namespace perch::mapping {
 
-PlaneTarget::PlaneTarget(const PointCloud& points, int normal_neighbors, double normal_radius_m)
+void ResidualSums::Add(const core::Vector6d& J, double r, double w, double direction_sq) {
+  hessian.noalias() += (w * J) * J.transpose();
+  gradient.noalias() += (w * r) * J;
+  weight_sum += w;
+  weighted_residual_sq_sum += w * r * r;
+  residual_sq_sum += r * r;
+  direction_sum += w * direction_sq;
+  ++count;
+}
+
+PlaneTarget::PlaneTarget(const PointCloud& points, int normal_neighbors, double normal_radius_m,
+                         Intensities intensities)
     : points_(points),
       tree_(points_),
       normal_neighbors_(normal_neighbors),
       normal_radius_sq_(static_cast<float>(normal_radius_m * normal_radius_m)),
       normal_state_(points_.size(), kNotComputed),
-      normals_(points_.size(), Eigen::Vector3f::Zero()) {}
+      normals_(points_.size(), Eigen::Vector3f::Zero()),
+      intensities_(std::move(intensities)),
+      has_gradient_(points_.size(), 0),
+      gradients_(points_.size(), Eigen::Vector3f::Zero()) {
+  if (!intensities_.empty() && intensities_.size() != points_.size()) {
+    throw core::InputError("plane target: " + std::to_string(intensities_.size()) +
+                           " intensities for " + std::to_string(points_.size()) + " points");
+  }
+}
+
+void PlaneTarget::Describe(int i) {
+  normal_state_[i] = kNotPlanar;
+  tree_.KNearest(points_[i], normal_neighbors_, normal_radius_sq_, &neighbours_);
+  if (neighbours_.size() < 3) return;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const int k : neighbours_) mean += points_[k].cast<double>();
+  mean /= static_cast<double>(neighbours_.size());
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  for (const int k : neighbours_) {
+    const Eigen::Vector3d d = points_[k].cast<double>() - mean;
+    covariance += d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
+  solver.computeDirect(covariance);
+  const Eigen::Vector3d& lambda = solver.eigenvalues();
+  if (!(lambda[1] >= kMinPlanarity * lambda[2] && lambda[2] > 0.0)) return;
+  normal_state_[i] = kPlanar;
+  const Eigen::Vector3d normal = solver.eigenvectors().col(0).normalized();
+  normals_[i] = normal.cast<float>();
+  if (!intensities_.empty()) FitGradient(i, normal);
+}
+
+void PlaneTarget::FitGradient(int i, const Eigen::Vector3d& normal) {
+  // Plane axes e1, e2; the neighbours' offsets in them against their intensity steps.
+  const Eigen::Vector3d e1 = normal.unitOrthogonal();
+  const Eigen::Vector3d e2 = normal.cross(e1);
+  Eigen::Matrix2d AtA = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d Atb = Eigen::Vector2d::Zero();
+  const Eigen::Vector3d m = points_[i].cast<double>();
+  for (const int k : neighbours_) {
+    const Eigen::Vector3d d = points_[k].cast<double>() - m;
+    const Eigen::Vector2d a(d.dot(e1), d.dot(e2));
+    AtA += a * a.transpose();
+    Atb += a * static_cast<double>(intensities_[k] - intensities_[i]);
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> spread(AtA);
+  if (!(spread.eigenvalues()[0] > kMinPlanarity * spread.eigenvalues()[1])) return;
+  const Eigen::Vector2d gamma = AtA.ldlt().solve(Atb);
+  gradients_[i] = (gamma[0] * e1 + gamma[1] * e2).cast<float>();
+  has_gradient_[i] = 1;
+}
 
 bool PlaneTarget::Normal(int i, Eigen::Vector3f* normal) {
-  if (normal_state_[i] == kNotComputed) {
-    normal_state_[i] = kNotPlanar;
-    tree_.KNearest(points_[i], normal_neighbors_, normal_radius_sq_, &neighbours_);
-    if (neighbours_.size() >= 3) {
-      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-      for (const int k : neighbours_) mean += points_[k].cast<double>();
-      mean /= static_cast<double>(neighbours_.size());
-      Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
-      for (const int k : neighbours_) {
-        const Eigen::Vector3d d = points_[k].cast<double>() - mean;
-        covariance += d * d.transpose();
-      }
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
-      solver.computeDirect(covariance);
-      const Eigen::Vector3d& lambda = solver.eigenvalues();
-      if (lambda[1] >= kMinPlanarity * lambda[2] && lambda[2] > 0.0) {
-        normal_state_[i] = kPlanar;
-        normals_[i] = solver.eigenvectors().col(0).normalized().cast<float>();
-      }
-    }
-  }
+  if (normal_state_[i] == kNotComputed) Describe(i);
   *normal = normals_[i];
   return normal_state_[i] == kPlanar;
 }
 
+bool PlaneTarget::Gradient(int i, Eigen::Vector3f* gradient) {
+  if (normal_state_[i] == kNotComputed) Describe(i);
+  *gradient = gradients_[i];
+  return has_gradient_[i] != 0;
+}
+
 PointToPlaneSystem PlaneTarget::Linearize(const PointCloud& source,
+                                          const Intensities& source_intensities,
                                           const core::SE3d& T_target_source,
                                           const PointToPlaneOptions& options,
                                           std::vector<int>* matches) {
+  if (!source_intensities.empty() && source_intensities.size() != source.size()) {
+    throw core::InputError("plane target: " + std::to_string(source_intensities.size()) +
+                           " intensities for " + std::to_string(source.size()) + " source points");
+  }
+  const bool photometric =
+      options.intensity_weight_m > 0.0 && !intensities_.empty() && !source_intensities.empty();
+  const double k = options.intensity_weight_m;
   PointToPlaneSystem system;
   if (matches != nullptr) matches->resize(source.size(), -1);
   const Eigen::Matrix3f R = T_target_source.rotationMatrix().cast<float>();
@@ -72,14 +131,17 @@ PointToPlaneSystem PlaneTarget::Linearize(const PointCloud& source,
     const Eigen::Vector3d p_s = p.cast<double>();
     J.head<3>() = n_s;
     J.tail<3>() = p_s.cross(n_s);
-    const double w = 1.0 / (1.0 + r * r * inv_scale_sq);
-    system.hessian.noalias() += (w * J) * J.transpose();
-    system.gradient.noalias() += (w * r) * J;
-    system.weight_sum += w;
-    system.weighted_residual_sq_sum += w * r * r;
-    system.residual_sq_sum += r * r;
+    system.geometric.Add(J, r, 1.0 / (1.0 + r * r * inv_scale_sq), 1.0);
     system.lever_arm_sq_sum += p_s.squaredNorm();
     ++system.num_inliers;
+    Eigen::Vector3f g;
+    if (!photometric || !Gradient(match, &g)) continue;
+    const double r_i =
+        k * (intensities_[match] + g.dot(q - points_[match]) - source_intensities[i]);
+    const Eigen::Vector3d g_s = k * (R.transpose() * g).cast<double>();
+    J.head<3>() = g_s;
+    J.tail<3>() = p_s.cross(g_s);
+    system.photometric.Add(J, r_i, 1.0 / (1.0 + r_i * r_i * inv_scale_sq), g_s.squaredNorm());
   }
   return system;
 }

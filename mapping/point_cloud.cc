@@ -1,5 +1,8 @@
 #include "mapping/point_cloud.h"
 
+#include <string>
+
+#include "core/error.h"
 #include "mapping/voxel_key.h"
 
 namespace perch::mapping {
@@ -11,6 +14,12 @@ PointCloud FiniteOnly(const PointCloud& cloud) {
     if (IsFinite(p)) out.push_back(p);
   }
   return out;
+}
+
+Eigen::Vector3d Centroid(const PointCloud& cloud) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3f& p : cloud) sum += p.cast<double>();
+  return cloud.empty() ? sum : Eigen::Vector3d(sum / static_cast<double>(cloud.size()));
 }
 
 PointCloud TransformCloud(const core::SE3d& T_a_b, const PointCloud& cloud_b) {
@@ -25,29 +34,52 @@ PointCloud TransformCloud(const core::SE3d& T_a_b, const PointCloud& cloud_b) {
 }
 
 PointCloud VoxelDownsample(const PointCloud& cloud, double voxel_size_m) {
-  if (!(voxel_size_m > 0.0)) return FiniteOnly(cloud);
-  const double inv_size = 1.0 / voxel_size_m;
+  return VoxelDownsample(cloud, {}, voxel_size_m, nullptr);
+}
+
+PointCloud VoxelDownsample(const PointCloud& cloud, const Intensities& intensities,
+                           double voxel_size_m, Intensities* intensities_out) {
+  const bool shaded = !intensities.empty();
+  if (shaded && intensities.size() != cloud.size()) {
+    throw core::InputError("voxel downsampling: " + std::to_string(intensities.size()) +
+                           " intensities for " + std::to_string(cloud.size()) + " points");
+  }
+  if (intensities_out != nullptr) intensities_out->clear();
+  const bool voxelize = voxel_size_m > 0.0;
+  const double inv_size = voxelize ? 1.0 / voxel_size_m : 0.0;
   struct Sum {
     Eigen::Vector3d sum;
+    double intensity;
     int count;
   };
   // Sized for a few points per voxel; both grow if needed.
   std::vector<Sum> sums;
-  sums.reserve(cloud.size() / 4);
-  VoxelSlotMap slots(cloud.size() / 4);
-  for (const Eigen::Vector3f& p : cloud) {
+  sums.reserve(voxelize ? cloud.size() / 4 : cloud.size());
+  VoxelSlotMap slots(voxelize ? cloud.size() / 4 : 0);
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3f& p = cloud[i];
+    const double intensity = shaded ? intensities[i] : 0.0;
+    if (!voxelize) {  // every finite point
+      if (IsFinite(p)) sums.push_back({p.cast<double>(), intensity, 1});
+      continue;
+    }
     uint64_t key;
     if (!VoxelKeyOf(p, inv_size, &key)) continue;
     bool inserted;
     const uint32_t slot = slots.Insert(key, &inserted);
-    if (inserted) sums.push_back({Eigen::Vector3d::Zero(), 0});
+    if (inserted) sums.push_back({Eigen::Vector3d::Zero(), 0.0, 0});
     Sum& s = sums[slot];
     s.sum += p.cast<double>();
+    s.intensity += intensity;
     ++s.count;
   }
   PointCloud out;
   out.reserve(sums.size());
   for (const Sum& s : sums) out.push_back((s.sum / s.count).cast<float>());
+  if (shaded && intensities_out != nullptr) {
+    intensities_out->reserve(sums.size());
+    for (const Sum& s : sums) intensities_out->push_back(static_cast<float>(s.intensity / s.count));
+  }
   return out;
 }
 

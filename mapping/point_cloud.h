@@ -14,6 +14,8 @@
 namespace perch::mapping {
 
 using PointCloud = std::vector<Eigen::Vector3f>;
+// Gray levels of a cloud's points, in the cloud's order; empty when the cloud has none.
+using Intensities = std::vector<float>;
 using Rgb = std::array<uint8_t, 3>;
 
 inline bool IsFinite(const Eigen::Vector3f& p) {
@@ -22,6 +24,9 @@ inline bool IsFinite(const Eigen::Vector3f& p) {
 
 // The points with finite coordinates, in their order.
 PointCloud FiniteOnly(const PointCloud& cloud);
+
+// The mean of the points (computed in double); zero for an empty cloud.
+Eigen::Vector3d Centroid(const PointCloud& cloud);
 
 // p_a = T_a_b * p_b for every point (computed in double).
 PointCloud TransformCloud(const core::SE3d& T_a_b, const PointCloud& cloud_b);
@@ -32,5 +37,9 @@ PointCloud TransformCloud(const core::SE3d& T_a_b, const PointCloud& cloud_b);
 // dropped. Voxels come in the order of their first point (deterministic for a given input).
 // voxel_size_m <= 0 returns FiniteOnly(cloud).
 PointCloud VoxelDownsample(const PointCloud& cloud, double voxel_size_m);
+// The same, also averaging per voxel the intensities of the points (`intensities` empty or
+// one per point, else core::InputError) into *intensities_out (empty if `intensities` is).
+PointCloud VoxelDownsample(const PointCloud& cloud, const Intensities& intensities,
+                           double voxel_size_m, Intensities* intensities_out);
 
 }  // namespace perch::mapping

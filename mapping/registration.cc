@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/config.h"
@@ -40,6 +41,7 @@ void RegistrationConfig::Validate() const {
   RequireConfig(min_inlier_fraction >= 0.0 && min_inlier_fraction <= 1.0, "min_inlier_fraction",
                 "must be in [0, 1] (got " + std::to_string(min_inlier_fraction) + ")");
   RequireConfig(min_sigma_m > 0.0, "min_sigma_m", "must be positive");
+  RequireConfig(intensity_weight_m >= 0.0, "intensity_weight_m", "must be non-negative");
   core::ValidateSection("degeneracy", degeneracy);
 }
 
@@ -59,21 +61,24 @@ struct CloudRegistration::Target {
   PointCloud points;  // finite, downsampled
   PlaneTarget planes;
 
-  Target(PointCloud filtered, const RegistrationConfig& config)
+  Target(PointCloud filtered, Intensities intensities, const RegistrationConfig& config)
       : points(std::move(filtered)),
-        planes(points, config.normal_neighbors, config.normal_radius_m) {}
+        planes(points, config.normal_neighbors, config.normal_radius_m, std::move(intensities)) {}
 };
 
 namespace {
 
-// Every k-th point, so that at most max_points remain (0 = all).
-PointCloud EvenSubsample(const PointCloud& cloud, int max_points) {
-  if (max_points <= 0 || cloud.size() <= static_cast<size_t>(max_points)) return cloud;
-  const double stride = static_cast<double>(cloud.size()) / max_points;
-  PointCloud out;
-  out.reserve(max_points);
-  for (int i = 0; i < max_points; ++i) out.push_back(cloud[static_cast<size_t>(i * stride)]);
-  return out;
+// Every k-th point (and its intensity), so that at most max_points remain (0 = all).
+void EvenSubsample(int max_points, PointCloud* cloud, Intensities* intensities) {
+  if (max_points <= 0 || cloud->size() <= static_cast<size_t>(max_points)) return;
+  const double stride = static_cast<double>(cloud->size()) / max_points;
+  for (size_t i = 0; i < static_cast<size_t>(max_points); ++i) {
+    const size_t k = static_cast<size_t>(static_cast<double>(i) * stride);
+    (*cloud)[i] = (*cloud)[k];
+    if (!intensities->empty()) (*intensities)[i] = (*intensities)[k];
+  }
+  cloud->resize(max_points);
+  if (!intensities->empty()) intensities->resize(max_points);
 }
 
 DegeneracyAnalysis Analyze(const PointToPlaneSystem& system, const core::Matrix6d& information,
@@ -85,15 +90,15 @@ DegeneracyAnalysis Analyze(const PointToPlaneSystem& system, const core::Matrix6
 
 // Gauss-Newton on the point-to-plane cost; returns false with `failure` set when it stops
 // early.
-bool RunPointToPlane(PlaneTarget& target, const PointCloud& source,
+bool RunPointToPlane(PlaneTarget& target, const PointCloud& source, const Intensities& intensities,
                      const RegistrationConfig& config, RegistrationResult* result) {
   const double rotation_epsilon_rad = config.rotation_epsilon_deg * kDegToRad;
   PointToPlaneOptions options{config.max_correspondence_distance_m,
-                              config.max_correspondence_distance_m};
+                              config.max_correspondence_distance_m, config.intensity_weight_m};
   std::vector<int> matches;
   for (int iteration = 1; iteration <= config.max_iterations; ++iteration) {
     const PointToPlaneSystem system =
-        target.Linearize(source, result->T_target_source, options, &matches);
+        target.Linearize(source, intensities, result->T_target_source, options, &matches);
     options.robust_scale_m = std::max(config.robust_scale_m, 0.5 * options.robust_scale_m);
     result->iterations = iteration;
     if (system.num_inliers < config.min_inliers) {
@@ -102,13 +107,14 @@ bool RunPointToPlane(PlaneTarget& target, const PointCloud& source,
                         std::to_string(config.min_inliers) + ")";
       return false;
     }
-    const DegeneracyAnalysis analysis =
-        Analyze(system, system.hessian, system.weight_sum, config.degeneracy);
+    const DegeneracyAnalysis analysis = Analyze(
+        system, system.hessian(), system.geometric.direction_sum + system.photometric.direction_sum,
+        config.degeneracy);
     if (analysis.rank == 0) {
       result->failure = "the correspondences constrain no direction";
       return false;
     }
-    const core::Vector6d step = WellConstrainedStep(analysis, system.gradient);
+    const core::Vector6d step = WellConstrainedStep(analysis, system.gradient());
     const Eigen::Vector3d dp = step.head<3>();
     const Eigen::Vector3d dtheta = step.tail<3>();
     result->T_target_source = result->T_target_source * core::SE3d(core::ExpSO3(dtheta), dp);
@@ -120,43 +126,60 @@ bool RunPointToPlane(PlaneTarget& target, const PointCloud& source,
   return false;
 }
 
+// The noise level of a kind of residual: their weighted RMS, floored.
+double Sigma(const ResidualSums& sums, double min_sigma) {
+  const double variance = sums.weighted_residual_sq_sum / sums.weight_sum;
+  return std::sqrt(std::max(variance, min_sigma * min_sigma));
+}
+
 // Residuals, inliers and information at the final pose, with the final kernel scale.
-void Evaluate(PlaneTarget& target, const PointCloud& source, const RegistrationConfig& config,
-              RegistrationResult* result) {
-  const PointToPlaneSystem system =
-      target.Linearize(source, result->T_target_source,
-                       {config.max_correspondence_distance_m, config.robust_scale_m});
+void Evaluate(PlaneTarget& target, const PointCloud& source, const Intensities& intensities,
+              const RegistrationConfig& config, RegistrationResult* result) {
+  const PointToPlaneSystem system = target.Linearize(
+      source, intensities, result->T_target_source,
+      {config.max_correspondence_distance_m, config.robust_scale_m, config.intensity_weight_m});
   result->num_inliers = system.num_inliers;
   result->inlier_fraction =
       source.empty() ? 0.0 : static_cast<double>(system.num_inliers) / source.size();
   if (system.num_inliers == 0) return;
-  result->rms_residual_m = std::sqrt(system.residual_sq_sum / system.num_inliers);
-  const double variance = system.weighted_residual_sq_sum / system.weight_sum;
-  result->sigma_m = std::sqrt(std::max(variance, config.min_sigma_m * config.min_sigma_m));
+  result->rms_residual_m = std::sqrt(system.geometric.residual_sq_sum / system.num_inliers);
+  result->sigma_m = Sigma(system.geometric, config.min_sigma_m);
   const double inv_variance = 1.0 / (result->sigma_m * result->sigma_m);
-  result->information = system.hessian * inv_variance;
-  result->degeneracy =
-      Analyze(system, result->information, system.weight_sum * inv_variance, config.degeneracy);
+  result->information = system.geometric.hessian * inv_variance;
+  double normalizer = system.geometric.direction_sum * inv_variance;
+  result->num_photometric = system.photometric.count;
+  if (system.photometric.count > 0) {
+    result->sigma_intensity_m = Sigma(system.photometric, config.min_sigma_m);
+    const double inv_variance_i = 1.0 / (result->sigma_intensity_m * result->sigma_intensity_m);
+    result->information += system.photometric.hessian * inv_variance_i;
+    normalizer += system.photometric.direction_sum * inv_variance_i;
+  }
+  result->degeneracy = Analyze(system, result->information, normalizer, config.degeneracy);
 }
 
 }  // namespace
 
 CloudRegistration::CloudRegistration(const RegistrationConfig& config)
-    : config_(config), target_(std::make_unique<Target>(PointCloud(), config)) {}
+    : config_(config), target_(std::make_unique<Target>(PointCloud(), Intensities(), config)) {}
 
 CloudRegistration::~CloudRegistration() = default;
 
-void CloudRegistration::SetTarget(const PointCloud& target) {
-  target_ = std::make_unique<Target>(VoxelDownsample(target, config_.voxel_size_m), config_);
+void CloudRegistration::SetTarget(const PointCloud& target, const Intensities& intensities) {
+  Intensities downsampled;
+  PointCloud points = VoxelDownsample(target, intensities, config_.voxel_size_m, &downsampled);
+  target_ = std::make_unique<Target>(std::move(points), std::move(downsampled), config_);
 }
 
 RegistrationResult CloudRegistration::Align(const PointCloud& source_in,
-                                            const core::SE3d& T_target_source_guess) {
+                                            const core::SE3d& T_target_source_guess,
+                                            const Intensities& intensities_in) {
   RegistrationResult result;
   result.T_target_source = T_target_source_guess;
-  PointCloud source = VoxelDownsample(source_in, config_.voxel_size_m);
+  Intensities intensities;
+  PointCloud source =
+      VoxelDownsample(source_in, intensities_in, config_.voxel_size_m, &intensities);
   if (config_.method == RegistrationMethod::kPointToPlane) {
-    source = EvenSubsample(source, config_.max_source_points);
+    EvenSubsample(config_.max_source_points, &source, &intensities);
   }
   result.num_source_points = static_cast<int>(source.size());
   result.num_target_points = static_cast<int>(target_->points.size());
@@ -171,7 +194,7 @@ RegistrationResult CloudRegistration::Align(const PointCloud& source_in,
   }
   bool ok = true;
   if (config_.method == RegistrationMethod::kPointToPlane) {
-    ok = RunPointToPlane(target_->planes, source, config_, &result);
+    ok = RunPointToPlane(target_->planes, source, intensities, config_, &result);
   } else {
     const PclAlignment pcl = AlignWithPcl(target_->points, source, T_target_source_guess, config_);
     result.T_target_source = pcl.T_target_source;
@@ -181,7 +204,7 @@ RegistrationResult CloudRegistration::Align(const PointCloud& source_in,
       ok = false;
     }
   }
-  Evaluate(target_->planes, source, config_, &result);
+  Evaluate(target_->planes, source, intensities, config_, &result);
   if (ok && result.inlier_fraction < config_.min_inlier_fraction) {
     result.failure = "inlier fraction " + std::to_string(result.inlier_fraction) +
                      " below min_inlier_fraction " + std::to_string(config_.min_inlier_fraction);
@@ -197,10 +220,12 @@ RegistrationResult CloudRegistration::Align(const PointCloud& source_in,
 
 RegistrationResult RegisterClouds(const PointCloud& target, const PointCloud& source,
                                   const core::SE3d& T_target_source_guess,
-                                  const RegistrationConfig& config) {
+                                  const RegistrationConfig& config,
+                                  const Intensities& target_intensities,
+                                  const Intensities& source_intensities) {
   CloudRegistration registration(config);
-  registration.SetTarget(target);
-  return registration.Align(source, T_target_source_guess);
+  registration.SetTarget(target, target_intensities);
+  return registration.Align(source, T_target_source_guess, source_intensities);
 }
 
 }  // namespace perch::mapping

@@ -13,13 +13,20 @@
 // Whatever the method, the result's residuals, inliers and information are evaluated the
 // same way, with the point-to-plane cost at the final pose, so methods compare directly.
 //
+// Photometric term (intensity_weight_m > 0 and intensities given for both clouds; see
+// plane_target.h): point_to_plane then also aligns the clouds' texture, which constrains
+// the directions flat ground leaves free (x, y, yaw). Its residuals enter the information
+// with their own noise level, sigma_intensity (in the same metres per gray level, with
+// the same floor), next to the geometric one.
+//
 // Conventions: T_target_source maps source points into the target frame. The information
 // is in the tangent [dp, dtheta] of a right perturbation of that pose,
 //   T_target_source_true = T_target_source * (Exp(dtheta), dp),
 // i.e. dp and dtheta in the source frame, as core::RelativePoseMeasurement uses (target =
 // `from`, source = `to`). It is the Gauss-Newton Hessian of the final alignment,
 //   information = sum_i w_i J_i^T J_i / sigma^2,   sigma^2 = max(sum w r^2 / sum w, min_sigma_m^2),
-// which treats the residuals as independent; consumers usually inflate it.
+// which treats the residuals as independent; consumers usually inflate it. With the
+// photometric term, the sum over its residuals with sigma_intensity is added.
 //
 // Bad input never throws: clouds with too few finite points, too few correspondences or
 // no convergence give converged = false and a reason in `failure`. Non-finite points are
@@ -53,6 +60,7 @@ struct RegistrationConfig {
   int min_inliers = 50;
   double min_inlier_fraction = 0.2;  // of the source points, at the final pose
   double min_sigma_m = 0.01;         // floor of sigma in the information
+  double intensity_weight_m = 0.0;   // photometric term: metres per gray level; 0 = off
   DegeneracyConfig degeneracy;
 
   template <class V>
@@ -74,6 +82,7 @@ struct RegistrationConfig {
     v("min_inliers", min_inliers);
     v("min_inlier_fraction", min_inlier_fraction);
     v("min_sigma_m", min_sigma_m);
+    v("intensity_weight_m", intensity_weight_m);
     v("degeneracy", degeneracy);
   }
   void Validate() const;
@@ -92,8 +101,10 @@ struct RegistrationResult {
   // Point-to-plane evaluation at the final pose (all methods).
   int num_inliers = 0;  // source points with a correspondence
   double inlier_fraction = 0.0;
-  double rms_residual_m = 0.0;  // over the inliers, unweighted
-  double sigma_m = 0.0;         // the sigma of the information
+  double rms_residual_m = 0.0;     // over the inliers, unweighted
+  double sigma_m = 0.0;            // the sigma of the information
+  int num_photometric = 0;         // inliers with a photometric residual
+  double sigma_intensity_m = 0.0;  // its sigma in the information (metres, as weighted)
   core::Matrix6d information = core::Matrix6d::Zero();
   DegeneracyAnalysis degeneracy;  // of `information`; projected_information is the usable one
 };
@@ -108,10 +119,12 @@ class CloudRegistration {
   CloudRegistration(const CloudRegistration&) = delete;
   CloudRegistration& operator=(const CloudRegistration&) = delete;
 
-  void SetTarget(const PointCloud& target);
+  // `intensities`: empty or one per point (else core::InputError), as for Align.
+  void SetTarget(const PointCloud& target, const Intensities& intensities = {});
   // Aligns `source` to the last target set (an empty target if none). Not const: target
   // normals are computed on first use and kept.
-  RegistrationResult Align(const PointCloud& source, const core::SE3d& T_target_source_guess);
+  RegistrationResult Align(const PointCloud& source, const core::SE3d& T_target_source_guess,
+                           const Intensities& intensities = {});
 
  private:
   struct Target;
@@ -122,6 +135,8 @@ class CloudRegistration {
 // One-shot form of CloudRegistration.
 RegistrationResult RegisterClouds(const PointCloud& target, const PointCloud& source,
                                   const core::SE3d& T_target_source_guess,
-                                  const RegistrationConfig& config);
+                                  const RegistrationConfig& config,
+                                  const Intensities& target_intensities = {},
+                                  const Intensities& source_intensities = {});
 
 }  // namespace perch::mapping

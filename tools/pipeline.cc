@@ -218,6 +218,7 @@ Pipeline::KeyframeJob Pipeline::RunKeyframeJob(backend::KeyframeInput input,
     const Clock::time_point stereo_start = Clock::now();
     mapping::DenseStereoResult stereo = dense_stereo_->Compute(rectified.left, rectified.right);
     job.cloud_cam = std::move(stereo.cloud_rect0);
+    job.intensity_cam = std::move(stereo.intensity_rect0);
     job.gated_cam = std::move(stereo.gated_rect0);
     job.gated_points = stereo.num_points_gated;
     job.timings.emplace_back("dense stereo", MsSince(stereo_start));
@@ -234,6 +235,9 @@ Pipeline::KeyframeJob Pipeline::RunKeyframeJob(backend::KeyframeInput input,
   } else if (icp_) {
     icp_->RemoveKeyframe(job.input.t_ns);
   }
+  if (icp_ && job.report.marginalized) {
+    icp_->SetFinalPose(job.report.marginalized->t_ns, job.report.marginalized->T_world_body());
+  }
   if (!window_.empty()) job.gyro_bias = window_.Latest().gyro_bias_vector();
   job.timings.emplace_back("backend", MsSince(start));
   return job;
@@ -246,14 +250,26 @@ void Pipeline::AlignKeyframe(KeyframeJob* job) {
   }
   backend::KeyframeInput& input = job->input;
   T_world_body[input.t_ns] = *input.T_world_body_guess;
-  const Clock::time_point start = Clock::now();
-  frontend::IcpResult icp = icp_->ProcessKeyframe(input.t_ns, job->cloud_cam, T_world_body);
-  const double ms = MsSince(start);
+  const auto log = [&](const char* kind, frontend::IcpResult icp, double ms) {
+    const core::SE3d T_target_source_body =
+        T_body_cam_ * icp.registration.T_target_source * T_body_cam_.inverse();
+    job->icp.push_back(IcpLog{input.t_ns, kind, icp.t_target_ns,
+                              frontend::IcpOutcomeName(icp.outcome), icp.registration,
+                              icp.correction_m, icp.correction_deg, ms, T_target_source_body});
+    if (icp.measurement) input.relative_poses.push_back(std::move(*icp.measurement));
+  };
+  Clock::time_point start = Clock::now();
+  frontend::IcpResult icp =
+      icp_->ProcessKeyframe(input.t_ns, job->cloud_cam, T_world_body, job->intensity_cam);
+  double ms = MsSince(start);
   job->timings.emplace_back("icp", ms);
-  job->icp = IcpLog{input.t_ns,         frontend::IcpOutcomeName(icp.outcome),
-                    icp.registration,   icp.correction_m,
-                    icp.correction_deg, ms};
-  if (icp.measurement) input.relative_poses.push_back(std::move(*icp.measurement));
+  log("sequential", std::move(icp), ms);
+  if (config_.icp.loop_max_distance_m <= 0.0) return;
+  start = Clock::now();
+  icp = icp_->CloseLoop(input.t_ns, T_world_body);
+  ms = MsSince(start);
+  job->timings.emplace_back("icp: loop closure", ms);
+  if (icp.outcome != frontend::IcpOutcome::kNoTarget) log("loop", std::move(icp), ms);
 }
 
 void Pipeline::ApplyKeyframeJob(KeyframeJob job) {
@@ -262,9 +278,9 @@ void Pipeline::ApplyKeyframeJob(KeyframeJob job) {
     ++counters_.residual_gate_keyframes;
     counters_.residual_gate_points += job.gated_points;
   }
-  if (job.icp) {
-    ++counters_.icp_outcomes[job.icp->outcome];
-    icp_log_.push_back(std::move(*job.icp));
+  for (IcpLog& icp : job.icp) {
+    ++counters_.icp_outcomes[(icp.kind == "loop" ? "loop_" : "") + icp.outcome];
+    icp_log_.push_back(std::move(icp));
   }
   if (job.report.marginalized) RecordEstimate(*job.report.marginalized);
   gyro_bias_ = job.gyro_bias;

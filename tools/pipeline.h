@@ -76,7 +76,8 @@ struct PipelineCounters {
   int64_t keyframes_without_imu_segment = 0;        // the IMU did not cover the interval
   int64_t frames_without_gyro_prior = 0;            // idem, between frames (gyro prior on)
   std::vector<std::string> backend_rejections;      // "t_ns: reason" of dropped keyframes
-  std::map<std::string, int64_t> icp_outcomes;      // keyframes per frontend::IcpOutcome name
+  // Keyframes per frontend::IcpOutcome name; loop closures attempted as "loop_<name>".
+  std::map<std::string, int64_t> icp_outcomes;
   // Dense stereo's residual gate (mapping/dense_stereo.h): keyframe pairs it applied to and
   // the points it dropped from them.
   int64_t residual_gate_keyframes = 0;
@@ -92,14 +93,19 @@ struct FrameLog {
   double frontend_ms = 0.0;
 };
 
-// One keyframe's ICP alignment, for the run's icp.csv.
+// One ICP alignment of a keyframe, for the run's icp.csv.
 struct IcpLog {
   int64_t t_ns = 0;
-  std::string outcome;  // frontend::IcpOutcome name
+  std::string kind;         // "sequential" (to the last keyframes) or "loop" (to archived ones)
+  int64_t target_t_ns = 0;  // the keyframe whose frame the target is in (0: none)
+  std::string outcome;      // frontend::IcpOutcome name
   mapping::RegistrationResult registration;
   double correction_m = 0.0;
   double correction_deg = 0.0;
   double ms = 0.0;
+  // The alignment's result as a relative pose of the bodies, T_target_body_source_body (the
+  // measurement when accepted), to compare with the ground truth.
+  core::SE3d T_target_source_body;
 };
 
 class Pipeline {
@@ -147,16 +153,18 @@ class Pipeline {
     backend::KeyframeInput input;
     backend::UpdateReport report;
     mapping::PointCloud cloud_cam;
+    mapping::Intensities intensity_cam;
     mapping::PointCloud gated_cam;
     int gated_points = -1;  // DenseStereoResult::num_points_gated
-    std::optional<IcpLog> icp;
+    std::vector<IcpLog> icp;
     frontend::BackendUpdate update;  // when accepted
     Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
     std::vector<std::pair<std::string, double>> timings;  // stage, ms
   };
   // Runs on the job thread (or inline with backend_lag_frames 0).
   KeyframeJob RunKeyframeJob(backend::KeyframeInput input, frontend::StereoImages rectified);
-  // The keyframe's ICP measurement (if accepted) goes into `job->input`.
+  // The keyframe's ICP measurements (sequential and loop closure, if accepted) go into
+  // `job->input`.
   void AlignKeyframe(KeyframeJob* job);
   void ApplyKeyframeJob(KeyframeJob job);
   void JoinKeyframeJob();

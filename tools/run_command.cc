@@ -151,18 +151,31 @@ std::string FrameLogCsv(const std::vector<FrameLog>& log) {
   return out.str();
 }
 
+// "tx,ty,tz,qx,qy,qz,qw" of a pose, as in TUM files.
+std::string PoseCsv(const core::SE3d& T) {
+  const Eigen::Vector3d& t = T.translation();
+  const Eigen::Quaterniond& q = T.quaternion();
+  std::ostringstream out;
+  out << Fixed(t.x(), 5) << ',' << Fixed(t.y(), 5) << ',' << Fixed(t.z(), 5) << ','
+      << Fixed(q.x(), 7) << ',' << Fixed(q.y(), 7) << ',' << Fixed(q.z(), 7) << ','
+      << Fixed(q.w(), 7);
+  return out.str();
+}
+
 std::string IcpLogCsv(const std::vector<IcpLog>& log) {
   std::ostringstream out;
-  out << "#timestamp [ns],outcome,iterations,source_points,target_points,inliers,"
-         "inlier_fraction,rms_residual_m,rank,constrained_axes,correction_m,correction_deg,"
-         "icp_ms,failure\n";
+  out << "#timestamp [ns],kind,target_timestamp [ns],outcome,iterations,source_points,"
+         "target_points,inliers,photometric_inliers,inlier_fraction,rms_residual_m,rank,"
+         "constrained_axes,correction_m,correction_deg,icp_ms,tx,ty,tz,qx,qy,qz,qw,failure\n";
   for (const IcpLog& l : log) {
     const mapping::RegistrationResult& r = l.registration;
-    out << l.t_ns << ',' << l.outcome << ',' << r.iterations << ',' << r.num_source_points << ','
-        << r.num_target_points << ',' << r.num_inliers << ',' << Fixed(r.inlier_fraction, 3) << ','
+    out << l.t_ns << ',' << l.kind << ',' << l.target_t_ns << ',' << l.outcome << ','
+        << r.iterations << ',' << r.num_source_points << ',' << r.num_target_points << ','
+        << r.num_inliers << ',' << r.num_photometric << ',' << Fixed(r.inlier_fraction, 3) << ','
         << Fixed(r.rms_residual_m, 4) << ',' << r.degeneracy.rank << ','
         << r.degeneracy.ConstrainedAxes() << ',' << Fixed(l.correction_m, 4) << ','
-        << Fixed(l.correction_deg, 3) << ',' << Fixed(l.ms, 2) << ",\"" << r.failure << "\"\n";
+        << Fixed(l.correction_deg, 3) << ',' << Fixed(l.ms, 2) << ','
+        << PoseCsv(l.T_target_source_body) << ",\"" << r.failure << "\"\n";
   }
   return out.str();
 }
@@ -193,6 +206,7 @@ Json HealthJson(const backend::HealthCounters& h) {
           {"rejected_imu_segments", h.rejected_imu_segments},
           {"rejected_relative_poses", h.rejected_relative_poses},
           {"imu_reintegrations", h.imu_reintegrations},
+          {"fixed_from_relative_poses", h.fixed_from_relative_poses},
           {"marginalizations", h.marginalizations},
           {"redeclared_landmarks", h.redeclared_landmarks}};
 }

@@ -18,6 +18,27 @@
 // residual above max_rms_m, or a result farther from the initial estimate than
 // max_correction_m / max_correction_deg (the estimate is good to a few cm between
 // keyframes, so a larger jump is a wrong local minimum, not a correction).
+//
+// Loop closures (loop_max_distance_m > 0): flat ground gives the sequential alignments
+// height, roll and pitch only, and their errors add up along the flight like the visual
+// odometry's. Every keyframe's downsampled cloud is kept with its final estimate once it
+// leaves the window (SetFinalPose). CloseLoop then aligns the new keyframe's cloud to the
+// archived keyframe whose cloud centroid lies nearest to the new one's (horizontally,
+// within loop_max_distance_m, and at least loop_min_age_s older), with that keyframe and
+// its loop_target_keyframes - 1 neighbours in time as the target, all placed with their
+// final estimates. With intensities (registration.intensity_weight_m > 0) the ground
+// texture constrains x, y and yaw as well, so a revisit pins the drift that accumulated
+// since. The measurement carries the old keyframe's final pose as T_world_from, at which
+// the window holds it. The gates are those of the sequential alignment.
+//
+// The sequential alignments leave the texture out unless sequential_photometric is set:
+// the visual frontend already tracks the same texture between consecutive keyframes, and
+// on the 5-minute simulated flight adding it there raised the ATE (3.37 against 3.19 cm
+// without loops, 1.81 against 1.76 cm with them). Loop closures need it: without texture
+// they tie only height and attitude to the older estimate, and the ATE rose to 5.1 cm.
+//
+// Memory: the archive holds every keyframe's cloud at registration.voxel_size_m (on the
+// 5-minute simulated flight about 1,900 clouds of 2,000 points: 60 MB).
 
 #include <cstdint>
 #include <deque>
@@ -41,6 +62,12 @@ struct IcpConfig {
   double max_rms_m = 0.1;
   double max_correction_m = 0.3;
   double max_correction_deg = 3.0;
+  double loop_max_distance_m = 0.0;  // loop closures (above); 0 = off
+  double loop_min_age_s = 20.0;
+  int loop_target_keyframes = 3;
+  // With registration.intensity_weight_m > 0, loop closures align texture too; so do the
+  // sequential alignments only if this is set (above: why it is off).
+  bool sequential_photometric = false;
   mapping::RegistrationConfig registration;
 
   template <class V>
@@ -51,6 +78,10 @@ struct IcpConfig {
     v("max_rms_m", max_rms_m);
     v("max_correction_m", max_correction_m);
     v("max_correction_deg", max_correction_deg);
+    v("loop_max_distance_m", loop_max_distance_m);
+    v("loop_min_age_s", loop_min_age_s);
+    v("loop_target_keyframes", loop_target_keyframes);
+    v("sequential_photometric", sequential_photometric);
     v("registration", registration);
   }
   void Validate() const;
@@ -59,7 +90,7 @@ struct IcpConfig {
 // What happened to one keyframe's alignment.
 enum class IcpOutcome {
   kAccepted,
-  kNoTarget,  // first keyframe, or no earlier keyframe with an estimate
+  kNoTarget,  // first keyframe, or no earlier keyframe with an estimate (or none near)
   kNotConverged,
   kDegenerate,
   kHighResidual,
@@ -69,6 +100,7 @@ const char* IcpOutcomeName(IcpOutcome outcome);
 
 struct IcpResult {
   IcpOutcome outcome = IcpOutcome::kNoTarget;
+  int64_t t_target_ns = 0;  // the keyframe aligned to (when attempted)
   std::optional<core::RelativePoseMeasurement> measurement;  // when accepted
   mapping::RegistrationResult registration;                  // when attempted
   double correction_m = 0.0;  // result vs initial estimate (when converged)
@@ -84,14 +116,40 @@ class IcpFrontend {
   // Aligns keyframe t_ns's cloud to the earlier keyframes' clouds and keeps it as a target
   // for later keyframes. `T_world_body` holds the current estimates: t_ns's initial one
   // and the earlier keyframes' (those without an estimate are left out of the target).
+  // `intensities`: empty, or one gray level per point for the photometric term.
   IcpResult ProcessKeyframe(int64_t t_ns, mapping::PointCloud cloud_cam,
-                            const std::map<int64_t, core::SE3d>& T_world_body);
+                            const std::map<int64_t, core::SE3d>& T_world_body,
+                            const mapping::Intensities& intensities = {});
+  // Aligns the cloud of keyframe t_ns (processed last) to the archived keyframes near it
+  // (loop closures, above), starting from its estimate in `T_world_body`. kNoTarget when
+  // loop closures are off or no archived keyframe qualifies.
+  IcpResult CloseLoop(int64_t t_ns, const std::map<int64_t, core::SE3d>& T_world_body);
+  // The final estimate of a keyframe that left the window: it may now close loops.
+  void SetFinalPose(int64_t t_ns, const core::SE3d& T_world_body);
   // Forgets a keyframe (e.g. one the backend rejected), so it is never a target.
   void RemoveKeyframe(int64_t t_ns);
 
  private:
-  std::optional<mapping::PointCloud> Target(const std::map<int64_t, core::SE3d>& T_world_body,
-                                            int64_t* t_target_ns) const;
+  struct Cloud {
+    mapping::PointCloud points_cam;  // downsampled
+    mapping::Intensities intensities;
+  };
+  struct Archived {
+    Cloud cloud;
+    std::optional<core::SE3d> T_world_body;  // final estimate
+    Eigen::Vector3d centroid_world = Eigen::Vector3d::Zero();
+  };
+
+  std::optional<Cloud> Target(const std::map<int64_t, core::SE3d>& T_world_body,
+                              int64_t* t_target_ns) const;
+  // The archived keyframe nearest to `centroid_world`, or none.
+  std::optional<int64_t> LoopCandidate(int64_t t_ns, const Eigen::Vector3d& centroid_world) const;
+  // Aligns `cloud` (keyframe t_ns, estimate T_world_bj) to `target` in the camera frame of
+  // keyframe t_target_ns at T_world_bi, with their intensities if `photometric`, and gates
+  // the result.
+  IcpResult AlignTo(const Cloud& target, int64_t t_target_ns, const core::SE3d& T_world_bi,
+                    int64_t t_ns, const core::SE3d& T_world_bj, const Cloud& cloud,
+                    bool photometric);
   IcpOutcome Gate(const mapping::RegistrationResult& registration, const core::SE3d& guess,
                   IcpResult* result) const;
 
@@ -99,7 +157,8 @@ class IcpFrontend {
   core::SE3d T_body_cam_;
   std::unique_ptr<mapping::CloudRegistration> registration_;
   // The last target_keyframes keyframes' clouds, downsampled, oldest first.
-  std::deque<std::pair<int64_t, mapping::PointCloud>> recent_;
+  std::deque<std::pair<int64_t, Cloud>> recent_;
+  std::map<int64_t, Archived> archive_;  // every keyframe's, with loop closures on
 };
 
 }  // namespace perch::frontend

@@ -81,6 +81,41 @@ TEST(HealthTest, NonFiniteMeasurementsAreRejectedAndCounted) {
   EXPECT_LT(LatestPositionError(smoother, flight), 0.05);
 }
 
+// A loop closure to a keyframe that left the window holds that keyframe at the pose it
+// came with: a pose shifted by 10 cm (with a strong measurement) pulls the newest keyframe
+// with it; without the pose it is rejected.
+TEST(HealthTest, LoopClosureToAMarginalizedKeyframeHoldsItFixed) {
+  test::SyntheticVio flight = MakeFlight();
+  ASSERT_GT(flight.inputs.size(), 10u);
+  const size_t last = flight.inputs.size() - 1;
+  const KeyframeState& from = flight.truth[1];
+  const KeyframeState& to = flight.truth[last];
+  core::RelativePoseMeasurement loop;
+  loop.t_from_ns = from.t_ns;
+  loop.t_to_ns = to.t_ns;
+  loop.T_from_to = from.T_world_body().inverse() * to.T_world_body();
+  loop.information = 1e6 * core::Matrix6d::Identity();
+  loop.source = "icp";
+  const Eigen::Vector3d shift(0.1, 0.0, 0.0);
+  loop.T_world_from =
+      core::SE3d(from.T_world_body().quaternion(), from.T_world_body().translation() + shift);
+  flight.inputs[last].relative_poses.push_back(loop);
+  loop.T_world_from.reset();
+  flight.inputs[last].relative_poses.push_back(loop);  // `from` left the window: rejected
+  BackendConfig config = WindowConfig();
+  config.factors.icp.loss.type = factors::RobustLossType::kNone;  // trust it fully
+  SlidingWindowSmoother smoother(config, flight.rig);
+  smoother.SetInitialState(flight.truth.front());
+  for (const KeyframeInput& input : flight.inputs) {
+    EXPECT_TRUE(smoother.AddKeyframe(input).accepted);
+  }
+  EXPECT_EQ(smoother.counters().fixed_from_relative_poses, 1);
+  EXPECT_EQ(smoother.counters().rejected_relative_poses, 1);
+  const Eigen::Vector3d error =
+      smoother.Latest().T_world_body().translation() - to.T_world_body().translation();
+  EXPECT_NEAR(error.x(), shift.x(), 0.01) << error.transpose();
+}
+
 TEST(HealthTest, AbsurdImuSegmentTriggersTheFallback) {
   test::SyntheticVio flight = MakeFlight();
   constexpr size_t kBad = 7;

@@ -112,6 +112,31 @@ TEST(RelativePoseFactorTest, WhitensTheRightPerturbationInFrameJ) {
   EXPECT_TRUE(residual.isApprox(delta.cwiseQuotient(sigmas), 1e-10)) << residual.transpose();
 }
 
+// With pose i held fixed, the factor is the two-pose one: same residual, and the same
+// Jacobian for pose j.
+TEST(RelativePoseFactorTest, FixedFromIsTheTwoPoseFactorWithPoseIHeld) {
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 3; ++trial) {
+    const core::SE3d T_world_i = RandomPose(&rng);
+    const core::SE3d T_world_j = RandomPose(&rng);
+    const core::SE3d T_i_j = T_world_i.inverse() * RandomPose(&rng);
+    const core::Matrix6d information = RandomInformation(&rng);
+    const std::unique_ptr<ceres::CostFunction> both(RelativePoseFactor::Create(T_i_j, information));
+    const std::unique_ptr<ceres::CostFunction> fixed(
+        RelativePoseFactor::CreateFromFixed(T_world_i, T_i_j, information));
+    ASSERT_EQ(fixed->parameter_block_sizes().size(), 1u);
+    const Evaluation expected = Evaluate(*both, T_world_i, T_world_j);
+    const std::array<double, kPoseSize> pose_j = PoseToArray(T_world_j);
+    const double* parameters[] = {pose_j.data()};
+    core::Vector6d residual;
+    RowMajor76 d_r_d_pose_j;
+    double* jacobians[] = {d_r_d_pose_j.data()};
+    ASSERT_TRUE(fixed->Evaluate(parameters, residual.data(), jacobians));
+    EXPECT_TRUE(residual.isApprox(expected.residual, 1e-12));
+    EXPECT_TRUE(d_r_d_pose_j.isApprox(expected.d_r_d_pose_j, 1e-12));
+  }
+}
+
 TEST(RelativePoseFactorTest, JacobiansMatchNumericOnTheManifold) {
   std::mt19937 rng(3);
   const PoseManifold manifold;

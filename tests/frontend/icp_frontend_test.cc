@@ -215,6 +215,90 @@ TEST(IcpFrontendTest, LocalMapTargetUsesSeveralKeyframes) {
   EXPECT_GT(result.registration.num_target_points, one.registration.num_target_points);
 }
 
+// Gray levels of a texture on the ground (wavelengths of 0.5-1.5 m), for the clouds'
+// points placed in the world with T_world_body.
+mapping::Intensities GroundTexture(const mapping::PointCloud& cloud_cam,
+                                   const core::SE3d& T_world_body) {
+  mapping::Intensities out;
+  for (const Eigen::Vector3f& p : mapping::TransformCloud(T_world_body * TBodyCam(), cloud_cam)) {
+    out.push_back(128.0f + 40.0f * std::sin(4.3f * p.x() + 1.0f) +
+                  30.0f * std::sin(3.1f * p.y() - 0.4f * p.x()) +
+                  20.0f * std::cos(9.0f * p.x() + 6.0f * p.y()));
+  }
+  return out;
+}
+
+// A keyframe back over flat textured ground seen 60 s earlier: the loop closure aligns it
+// to the archived keyframe's cloud, recovers the drift of its estimate in every
+// direction, and hands over the old keyframe's final pose.
+TEST(IcpFrontendTest, LoopClosureOverTexturedGroundRecoversTheDrift) {
+  IcpConfig config = Config();
+  config.loop_max_distance_m = 2.0;
+  config.loop_min_age_s = 20.0;
+  config.registration.intensity_weight_m = 0.002;
+  config.Validate();
+  IcpFrontend icp(config, TBodyCam());
+  const core::SE3d T_world_b0 = TWorldBody(Eigen::Vector3d(0.0, 0.0, 4.0), 0.0);
+  const core::SE3d T_world_b1 = TWorldBody(Eigen::Vector3d(0.5, -0.4, 4.1), 40.0 * kDegToRad);
+  const core::SE3d T_world_b1_guess =
+      T_world_b1 * core::SE3d(core::ExpSO3(Eigen::Vector3d(0.003, -0.004, 0.01)),
+                              Eigen::Vector3d(0.04, -0.03, 0.01));
+  const mapping::PointCloud cloud0 = CloudSeenFrom(T_world_b0, false, 0.0, 1);
+  icp.ProcessKeyframe(kT0, cloud0, {{kT0, T_world_b0}}, GroundTexture(cloud0, T_world_b0));
+  const int64_t t1 = kT0 + 60'000'000'000;
+  const mapping::PointCloud cloud1 = CloudSeenFrom(T_world_b1, false, 0.025, 2);
+  const std::map<int64_t, core::SE3d> estimates = {{t1, T_world_b1_guess}};
+  icp.ProcessKeyframe(t1, cloud1, estimates, GroundTexture(cloud1, T_world_b1));
+  // Keyframe 0 has not left the window yet: no candidate.
+  EXPECT_EQ(icp.CloseLoop(t1, estimates).outcome, IcpOutcome::kNoTarget);
+  icp.SetFinalPose(kT0, T_world_b0);
+  const IcpResult loop = icp.CloseLoop(t1, estimates);
+  ASSERT_EQ(loop.outcome, IcpOutcome::kAccepted) << loop.registration.failure;
+  EXPECT_EQ(loop.t_target_ns, kT0);
+  EXPECT_EQ(loop.registration.degeneracy.rank, 6);
+  const core::RelativePoseMeasurement& m = *loop.measurement;
+  EXPECT_EQ(m.t_from_ns, kT0);
+  EXPECT_EQ(m.t_to_ns, t1);
+  ASSERT_TRUE(m.T_world_from.has_value());
+  EXPECT_LT((m.T_world_from->translation() - T_world_b0.translation()).norm(), 1e-9);
+  const core::SE3d T_b0_b1 = T_world_b0.inverse() * T_world_b1;
+  EXPECT_LT((m.T_from_to.translation() - T_b0_b1.translation()).norm(), 0.005);
+  EXPECT_LT(RotationErrorDeg(m.T_from_to, T_b0_b1), 0.05);
+  // Too young, too far, or a forgotten keyframe: no candidate.
+  IcpConfig young = config;
+  young.loop_min_age_s = 61.0;
+  IcpFrontend strict(young, TBodyCam());
+  strict.ProcessKeyframe(kT0, cloud0, {{kT0, T_world_b0}}, GroundTexture(cloud0, T_world_b0));
+  strict.ProcessKeyframe(t1, cloud1, estimates, GroundTexture(cloud1, T_world_b1));
+  strict.SetFinalPose(kT0, T_world_b0);
+  EXPECT_EQ(strict.CloseLoop(t1, estimates).outcome, IcpOutcome::kNoTarget);
+  const std::map<int64_t, core::SE3d> far = {
+      {t1, core::SE3d(T_world_b1_guess.quaternion(), Eigen::Vector3d(5.0, 0.0, 4.0))}};
+  EXPECT_EQ(icp.CloseLoop(t1, far).outcome, IcpOutcome::kNoTarget);
+  icp.RemoveKeyframe(kT0);
+  EXPECT_EQ(icp.CloseLoop(t1, estimates).outcome, IcpOutcome::kNoTarget);
+}
+
+// Sequential alignments align texture only with sequential_photometric.
+TEST(IcpFrontendTest, SequentialAlignmentsUseTextureOnlyWhenAsked) {
+  const Flight f;
+  for (const bool sequential_photometric : {false, true}) {
+    IcpConfig config = Config();
+    config.registration.intensity_weight_m = 0.002;
+    config.sequential_photometric = sequential_photometric;
+    IcpFrontend icp(config, TBodyCam());
+    const mapping::PointCloud cloud0 = CloudSeenFrom(f.T_world_b0, false, 0.0, 1);
+    const mapping::PointCloud cloud1 = CloudSeenFrom(f.T_world_b1, false, 0.025, 2);
+    icp.ProcessKeyframe(kT0, cloud0, {{kT0, f.T_world_b0}}, GroundTexture(cloud0, f.T_world_b0));
+    const IcpResult result =
+        icp.ProcessKeyframe(kT1, cloud1, {{kT0, f.T_world_b0}, {kT1, f.T_world_b1_guess}},
+                            GroundTexture(cloud1, f.T_world_b1));
+    ASSERT_EQ(result.outcome, IcpOutcome::kAccepted) << result.registration.failure;
+    EXPECT_EQ(result.registration.num_photometric > 0, sequential_photometric);
+    EXPECT_EQ(result.registration.degeneracy.rank, sequential_photometric ? 6 : 3);
+  }
+}
+
 TEST(IcpConfigTest, BadValuesAreErrorsWithTheirKey) {
   IcpConfig config;
   EXPECT_THROW(core::ApplyConfigYaml("target_keyframes: 0\n", "test.yaml", &config),

@@ -52,6 +52,29 @@ DenseStereoConfig Config(int downsample, double voxel_size_m) {
   return config;
 }
 
+// Each point's gray level is the blurred left image at the pixel it projects to (at the
+// matching resolution without refinement).
+void ExpectIntensitiesOfTheBlurredLeftImage(const cv::Mat& left, const DenseStereoResult& result,
+                                            int downsample, const DenseStereoConfig& config) {
+  ASSERT_EQ(result.intensity_rect0.size(), result.cloud_rect0.size());
+  cv::Mat image = left;
+  if (downsample > 1) {
+    cv::resize(left, image, cv::Size(left.cols / downsample, left.rows / downsample), 0, 0,
+               cv::INTER_AREA);
+  }
+  cv::Mat blurred;
+  image.convertTo(blurred, CV_32F);
+  cv::GaussianBlur(blurred, blurred, cv::Size(), config.intensity_blur_px);
+  const double s = downsample, fx = kCamera.fx / s, fy = kCamera.fy / s;
+  const double cx = (kCamera.cx - 0.5 * (s - 1)) / s, cy = (kCamera.cy - 0.5 * (s - 1)) / s;
+  for (size_t i = 0; i < result.cloud_rect0.size(); i += 97) {
+    const Eigen::Vector3f& p = result.cloud_rect0[i];
+    const int u = static_cast<int>(std::lround(fx * p.x() / p.z() + cx));
+    const int v = static_cast<int>(std::lround(fy * p.y() / p.z() + cy));
+    EXPECT_NEAR(result.intensity_rect0[i], blurred.at<float>(v, u), 1e-3) << u << ", " << v;
+  }
+}
+
 TEST(DenseStereoTest, FrontoParallelPlaneAtTheDepthOfItsDisparity) {
   const cv::Mat left = Texture();
   const double disparity = 20.0;  // full-resolution pixels
@@ -66,6 +89,7 @@ TEST(DenseStereoTest, FrontoParallelPlaneAtTheDepthOfItsDisparity) {
     const int pixels = result.disparity_px.cols * result.disparity_px.rows;
     EXPECT_GT(result.num_valid_disparities, 0.85 * pixels) << "downsample " << downsample;
     ASSERT_EQ(result.cloud_rect0.size(), static_cast<size_t>(result.num_points_in_range));
+    ExpectIntensitiesOfTheBlurredLeftImage(left, result, downsample, stereo.config());
     int near = 0;
     for (const Eigen::Vector3f& p : result.cloud_rect0) near += std::abs(p.z() - depth_m) < 0.02;
     EXPECT_GT(near, 0.95 * result.cloud_rect0.size()) << "downsample " << downsample;

@@ -6,6 +6,7 @@
 #include <limits>
 #include <random>
 
+#include "core/error.h"
 #include "mapping/kd_tree.h"
 
 namespace perch::mapping {
@@ -25,6 +26,26 @@ TEST(PointCloudTest, VoxelDownsampleAveragesEachVoxel) {
   EXPECT_TRUE(out[0].isApprox(Eigen::Vector3f(0.03f, 0.04f, 0.05f)));
   EXPECT_TRUE(out[1].isApprox(Eigen::Vector3f(-0.05f, 0.0f, 0.0f)));
   EXPECT_EQ(VoxelDownsample(cloud, 0.0).size(), 4u);  // finite points only
+}
+
+TEST(PointCloudTest, VoxelDownsampleAveragesIntensitiesWithThePoints) {
+  const PointCloud cloud = {
+      {0.01f, 0.02f, 0.03f}, {kNan, 0.0f, 0.0f}, {0.05f, 0.06f, 0.07f}, {-0.05f, 0.0f, 0.0f}};
+  const Intensities intensities = {10.0f, 99.0f, 30.0f, 200.0f};
+  Intensities out_intensities;
+  const PointCloud out = VoxelDownsample(cloud, intensities, 0.1, &out_intensities);
+  ASSERT_EQ(out.size(), 2u);
+  ASSERT_EQ(out_intensities.size(), 2u);
+  EXPECT_FLOAT_EQ(out_intensities[0], 20.0f);
+  EXPECT_FLOAT_EQ(out_intensities[1], 200.0f);
+  // Without voxels: the finite points with theirs.
+  VoxelDownsample(cloud, intensities, 0.0, &out_intensities);
+  EXPECT_EQ(out_intensities, (Intensities{10.0f, 30.0f, 200.0f}));
+  // None in, none out; a count that does not match is an error.
+  VoxelDownsample(cloud, {}, 0.1, &out_intensities);
+  EXPECT_TRUE(out_intensities.empty());
+  EXPECT_THROW(VoxelDownsample(cloud, Intensities(3, 1.0f), 0.1, &out_intensities),
+               core::InputError);
 }
 
 TEST(PointCloudTest, VoxelDownsampleGivesTheSameVoxelsInAnyInputOrder) {

@@ -159,6 +159,74 @@ TEST(RegistrationTest, FlatGroundKeepsOnlyHeightRollAndPitch) {
               1e-6 * height.dot(result.information * height));
 }
 
+// Gray levels of a texture on the ground: a few sinusoids of 0.4-1.5 m wavelength.
+Intensities GroundTexture(const PointCloud& points_world) {
+  Intensities out;
+  for (const Eigen::Vector3f& p : points_world) {
+    out.push_back(128.0f + 40.0f * std::sin(4.3f * p.x() + 1.0f) +
+                  30.0f * std::sin(3.1f * p.y() - 0.4f * p.x()) +
+                  20.0f * std::cos(11.0f * p.x() + 7.0f * p.y()));
+  }
+  return out;
+}
+
+// With the photometric term, textured flat ground constrains every direction: the
+// sliding and yaw that geometry alone leaves at the guess are recovered as well.
+TEST(RegistrationTest, TexturedFlatGroundIsAlignedInEveryDirection) {
+  SceneSampler sampler(5, 0.005);
+  PointCloud target, ground;
+  sampler.AddRectangle(2, 0.0, {-4, -4}, {4, 4}, 30000, &target);
+  sampler.AddRectangle(2, 0.0, {-4, -4}, {4, 4}, 30000, &ground);
+  const core::SE3d T_target_source = Pose(0.3, -0.2, 1.0, {0.06, -0.04, 0.1});
+  const PointCloud source = TransformCloud(T_target_source.inverse(), ground);
+  RegistrationConfig config = Config(RegistrationMethod::kPointToPlane);
+  config.intensity_weight_m = 0.002;
+  const RegistrationResult result = RegisterClouds(target, source, core::SE3d(), config,
+                                                   GroundTexture(target), GroundTexture(ground));
+  ASSERT_TRUE(result.converged) << result.failure;
+  EXPECT_GT(result.num_photometric, 1000);
+  EXPECT_EQ(result.degeneracy.rank, 6);
+  EXPECT_EQ(result.degeneracy.ConstrainedAxes(), "x y z roll pitch yaw");
+  EXPECT_LT((result.T_target_source.translation() - T_target_source.translation()).norm(), 0.005);
+  EXPECT_LT(RotationErrorDeg(result.T_target_source, T_target_source), 0.05);
+  // Without intensities the same clouds keep x, y and yaw at the guess.
+  const RegistrationResult geometric = RegisterClouds(target, source, core::SE3d(), config);
+  EXPECT_EQ(geometric.degeneracy.rank, 3);
+  EXPECT_EQ(geometric.num_photometric, 0);
+}
+
+// Gray levels of a smooth pattern over the scene (periods of tens of metres, so that the
+// linear model of plane_target.h jumps little where a match changes).
+Intensities Shade(const PointCloud& points) {
+  Intensities out;
+  for (const Eigen::Vector3f& p : points) {
+    out.push_back(120.0f + 60.0f * std::sin(0.35f * p.x()) * std::cos(0.25f * p.y()) +
+                  10.0f * p.z());
+  }
+  return out;
+}
+
+// `gradient` (of the geometric or photometric sums) matches numeric derivatives of
+// 0.5 * sum r^2 of those residuals under the right perturbation T * (Exp(dtheta), dp).
+void ExpectGradientIsDerivative(PlaneTarget* target, const PointCloud& source,
+                                const Intensities& intensities, const core::SE3d& T,
+                                const PointToPlaneOptions& options, const core::Vector6d& gradient,
+                                bool photometric = false) {
+  constexpr double kStep = 1e-5;
+  for (int k = 0; k < 6; ++k) {
+    core::Vector6d delta = core::Vector6d::Zero();
+    delta[k] = kStep;
+    const auto cost = [&](const core::Vector6d& d) {
+      const core::SE3d perturbed =
+          T * core::SE3d(core::ExpSO3(Eigen::Vector3d(d.tail<3>())), d.head<3>());
+      const PointToPlaneSystem system = target->Linearize(source, intensities, perturbed, options);
+      return 0.5 * (photometric ? system.photometric : system.geometric).residual_sq_sum;
+    };
+    const double numeric = (cost(delta) - cost(-delta)) / (2 * kStep);
+    EXPECT_NEAR(gradient[k], numeric, 0.02 * gradient.norm()) << kTangentAxisNames[k];
+  }
+}
+
 // The gradient of PlaneTarget matches numeric derivatives of 0.5 * sum r^2 under the right
 // perturbation T * (Exp(dtheta), dp), tangent order [dp, dtheta].
 TEST(RegistrationTest, PointToPlaneGradientIsTheRightPerturbationDerivative) {
@@ -173,20 +241,28 @@ TEST(RegistrationTest, PointToPlaneGradientIsTheRightPerturbationDerivative) {
   source = TransformCloud(T_true.inverse(), source);
   const core::SE3d T = T_true * Pose(0.3, 0.2, -0.4, {0.02, -0.01, 0.015});
   const PointToPlaneOptions options{5.0, 0.0};  // no kernel: the plain sum of squares
-  const PointToPlaneSystem at_T = target.Linearize(source, T, options);
+  const PointToPlaneSystem at_T = target.Linearize(source, {}, T, options);
   ASSERT_GT(at_T.num_inliers, 900);
-  constexpr double kStep = 1e-5;
-  for (int k = 0; k < 6; ++k) {
-    core::Vector6d delta = core::Vector6d::Zero();
-    delta[k] = kStep;
-    const auto cost = [&](const core::Vector6d& d) {
-      const core::SE3d perturbed =
-          T * core::SE3d(core::ExpSO3(Eigen::Vector3d(d.tail<3>())), d.head<3>());
-      return 0.5 * target.Linearize(source, perturbed, options).residual_sq_sum;
-    };
-    const double numeric = (cost(delta) - cost(-delta)) / (2 * kStep);
-    EXPECT_NEAR(at_T.gradient[k], numeric, 0.02 * at_T.gradient.norm()) << kTangentAxisNames[k];
-  }
+  EXPECT_EQ(at_T.photometric.count, 0);
+  ExpectGradientIsDerivative(&target, source, {}, T, options, at_T.gradient());
+}
+
+// The same for the photometric residuals, on a smooth intensity field over the scene.
+TEST(RegistrationTest, PhotometricGradientIsTheRightPerturbationDerivative) {
+  SceneSampler sampler(11, 0.0);
+  const PointCloud target_points = sampler.Structured(40000);
+  PlaneTarget target(target_points, 10, 1.0, Shade(target_points));
+  PointCloud source;
+  for (size_t i = 0; i < target_points.size(); i += 40) source.push_back(target_points[i]);
+  const Intensities source_intensities = Shade(source);
+  const core::SE3d T_true = Pose(3.0, -2.0, 20.0, {0.4, -0.3, 0.2});
+  source = TransformCloud(T_true.inverse(), source);
+  const core::SE3d T = T_true * Pose(0.3, 0.2, -0.4, {0.02, -0.01, 0.015});
+  const PointToPlaneOptions options{5.0, 0.0, 0.01};
+  const PointToPlaneSystem at_T = target.Linearize(source, source_intensities, T, options);
+  ASSERT_GT(at_T.photometric.count, 800);
+  ExpectGradientIsDerivative(&target, source, source_intensities, T, options,
+                             at_T.photometric.gradient, /*photometric=*/true);
 }
 
 TEST(RegistrationTest, BadCloudsFailWithAReason) {
