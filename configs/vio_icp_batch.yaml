@@ -18,6 +18,7 @@ icp:
   target_keyframes: 3          # local map of the last 3 keyframes' clouds
   min_constrained_directions: 3
   max_rms_m: 0.1
+  max_intensity_rms: 30.0      # gray levels (photometric alignments): texture that does not match
   max_correction_m: 0.3        # farther from the estimate: a wrong minimum, dropped
   max_correction_deg: 3.0
   # Loop closures: also align to the archived keyframe nearest in the world (cloud

@@ -28,8 +28,8 @@ PlaneTarget::PlaneTarget(const PointCloud& points, int normal_neighbors, double 
       normal_state_(points_.size(), kNotComputed),
       normals_(points_.size(), Eigen::Vector3f::Zero()),
       intensities_(std::move(intensities)),
-      has_gradient_(points_.size(), 0),
-      gradients_(points_.size(), Eigen::Vector3f::Zero()) {
+      has_gradient_(intensities_.empty() ? 0 : points_.size(), 0),
+      gradients_(intensities_.empty() ? 0 : points_.size(), Eigen::Vector3f::Zero()) {
   if (!intensities_.empty() && intensities_.size() != points_.size()) {
     throw core::InputError("plane target: " + std::to_string(intensities_.size()) +
                            " intensities for " + std::to_string(points_.size()) + " points");
@@ -85,6 +85,7 @@ bool PlaneTarget::Normal(int i, Eigen::Vector3f* normal) {
 }
 
 bool PlaneTarget::Gradient(int i, Eigen::Vector3f* gradient) {
+  if (intensities_.empty()) return false;
   if (normal_state_[i] == kNotComputed) Describe(i);
   *gradient = gradients_[i];
   return has_gradient_[i] != 0;

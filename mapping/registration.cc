@@ -149,6 +149,9 @@ void Evaluate(PlaneTarget& target, const PointCloud& source, const Intensities& 
   double normalizer = system.geometric.direction_sum * inv_variance;
   result->num_photometric = system.photometric.count;
   if (system.photometric.count > 0) {
+    result->rms_intensity =
+        std::sqrt(system.photometric.residual_sq_sum / system.photometric.count) /
+        config.intensity_weight_m;
     result->sigma_intensity_m = Sigma(system.photometric, config.min_sigma_m);
     const double inv_variance_i = 1.0 / (result->sigma_intensity_m * result->sigma_intensity_m);
     result->information += system.photometric.hessian * inv_variance_i;
@@ -204,7 +207,10 @@ RegistrationResult CloudRegistration::Align(const PointCloud& source_in,
       ok = false;
     }
   }
-  Evaluate(target_->planes, source, intensities, config_, &result);
+  static const Intensities kNone;  // the PCL methods align geometry only
+  Evaluate(target_->planes, source,
+           config_.method == RegistrationMethod::kPointToPlane ? intensities : kNone, config_,
+           &result);
   if (ok && result.inlier_fraction < config_.min_inlier_fraction) {
     result.failure = "inlier fraction " + std::to_string(result.inlier_fraction) +
                      " below min_inlier_fraction " + std::to_string(config_.min_inlier_fraction);

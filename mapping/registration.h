@@ -17,7 +17,8 @@
 // plane_target.h): point_to_plane then also aligns the clouds' texture, which constrains
 // the directions flat ground leaves free (x, y, yaw). Its residuals enter the information
 // with their own noise level, sigma_intensity (in the same metres per gray level, with
-// the same floor), next to the geometric one.
+// the same floor), next to the geometric one. The PCL methods do not use intensities, so
+// their result is evaluated with geometry alone.
 //
 // Conventions: T_target_source maps source points into the target frame. The information
 // is in the tangent [dp, dtheta] of a right perturbation of that pose,
@@ -26,11 +27,15 @@
 // `from`, source = `to`). It is the Gauss-Newton Hessian of the final alignment,
 //   information = sum_i w_i J_i^T J_i / sigma^2,   sigma^2 = max(sum w r^2 / sum w, min_sigma_m^2),
 // which treats the residuals as independent; consumers usually inflate it. With the
-// photometric term, the sum over its residuals with sigma_intensity is added.
+// photometric term, the sum over its residuals with sigma_intensity is added. Since both
+// r_I and its Jacobian scale with intensity_weight_m, that sum depends on the weight only
+// through the floor (min_sigma_m / intensity_weight_m gray levels): the weight sets the
+// balance of the two terms while iterating, the kernel scale in gray levels and the floor.
 //
-// Bad input never throws: clouds with too few finite points, too few correspondences or
+// Bad clouds never throw: clouds with too few finite points, too few correspondences or
 // no convergence give converged = false and a reason in `failure`. Non-finite points are
-// dropped before anything else, so they never reach a KD-tree.
+// dropped before anything else, so they never reach a KD-tree. Intensities whose count
+// differs from the cloud's are a caller's error (core::InputError).
 
 #include <memory>
 #include <string>
@@ -104,6 +109,7 @@ struct RegistrationResult {
   double rms_residual_m = 0.0;     // over the inliers, unweighted
   double sigma_m = 0.0;            // the sigma of the information
   int num_photometric = 0;         // inliers with a photometric residual
+  double rms_intensity = 0.0;      // their RMS, unweighted, in gray levels
   double sigma_intensity_m = 0.0;  // its sigma in the information (metres, as weighted)
   core::Matrix6d information = core::Matrix6d::Zero();
   DegeneracyAnalysis degeneracy;  // of `information`; projected_information is the usable one

@@ -6,8 +6,9 @@
 //   trajectory_keyframes.tum  every keyframe's final estimate
 //   frames.csv                per frame: tracking status, keyframe reason, feature counts,
 //                             alignment residual, frontend time
-//   icp.csv                   per keyframe (ICP pipelines): outcome, registration result
-//                             and failure, correction from the estimate, time
+//   icp.csv                   per alignment (ICP pipelines: sequential, loop closure):
+//                             outcome, registration result and failure, correction from
+//                             the estimate, time, resulting body relative pose
 //   config.yaml               the effective pipeline config (every key)
 //   report.json, report.md    counters, per-stage timings, real-time factor, metrics
 //   eval.json, eval.png       `perch eval` of both trajectories, when there is ground truth
@@ -165,17 +166,18 @@ std::string PoseCsv(const core::SE3d& T) {
 std::string IcpLogCsv(const std::vector<IcpLog>& log) {
   std::ostringstream out;
   out << "#timestamp [ns],kind,target_timestamp [ns],outcome,iterations,source_points,"
-         "target_points,inliers,photometric_inliers,inlier_fraction,rms_residual_m,rank,"
+         "target_points,inliers,photometric_inliers,inlier_fraction,rms_residual_m,"
+         "rms_intensity,rank,"
          "constrained_axes,correction_m,correction_deg,icp_ms,tx,ty,tz,qx,qy,qz,qw,failure\n";
   for (const IcpLog& l : log) {
     const mapping::RegistrationResult& r = l.registration;
     out << l.t_ns << ',' << l.kind << ',' << l.target_t_ns << ',' << l.outcome << ','
         << r.iterations << ',' << r.num_source_points << ',' << r.num_target_points << ','
         << r.num_inliers << ',' << r.num_photometric << ',' << Fixed(r.inlier_fraction, 3) << ','
-        << Fixed(r.rms_residual_m, 4) << ',' << r.degeneracy.rank << ','
-        << r.degeneracy.ConstrainedAxes() << ',' << Fixed(l.correction_m, 4) << ','
-        << Fixed(l.correction_deg, 3) << ',' << Fixed(l.ms, 2) << ','
-        << PoseCsv(l.T_target_source_body) << ",\"" << r.failure << "\"\n";
+        << Fixed(r.rms_residual_m, 4) << ',' << Fixed(r.rms_intensity, 2) << ','
+        << r.degeneracy.rank << ',' << r.degeneracy.ConstrainedAxes() << ','
+        << Fixed(l.correction_m, 4) << ',' << Fixed(l.correction_deg, 3) << ',' << Fixed(l.ms, 2)
+        << ',' << PoseCsv(l.T_target_source_body) << ",\"" << r.failure << "\"\n";
   }
   return out.str();
 }

@@ -23,6 +23,7 @@ void IcpConfig::Validate() const {
                 "min_constrained_directions",
                 "must be in [1, 6] (got " + std::to_string(min_constrained_directions) + ")");
   RequireConfig(max_rms_m > 0.0, "max_rms_m", "must be positive");
+  RequireConfig(max_intensity_rms >= 0.0, "max_intensity_rms", "must be non-negative");
   RequireConfig(max_correction_m > 0.0, "max_correction_m", "must be positive");
   RequireConfig(max_correction_deg > 0.0, "max_correction_deg", "must be positive");
   RequireConfig(loop_max_distance_m >= 0.0, "loop_max_distance_m", "must be non-negative");
@@ -57,7 +58,7 @@ IcpFrontend::IcpFrontend(const IcpConfig& config, const core::SE3d& T_body_cam)
 
 IcpFrontend::~IcpFrontend() = default;
 
-IcpResult IcpFrontend::ProcessKeyframe(int64_t t_ns, mapping::PointCloud cloud_cam,
+IcpResult IcpFrontend::ProcessKeyframe(int64_t t_ns, const mapping::PointCloud& cloud_cam,
                                        const std::map<int64_t, core::SE3d>& T_world_body,
                                        const mapping::Intensities& intensities) {
   Cloud cloud;
@@ -97,16 +98,11 @@ IcpResult IcpFrontend::CloseLoop(int64_t t_ns, const std::map<int64_t, core::SE3
   Cloud target;
   int taken = 0;
   for (auto it = first; it != archive_.end() && taken < config_.loop_target_keyframes; ++it) {
-    if (!it->second.T_world_body || it->first == t_ns) continue;
-    const mapping::PointCloud moved = mapping::TransformCloud(
-        T_ci_world * *it->second.T_world_body * T_body_cam_, it->second.cloud.points_cam);
-    target.points_cam.insert(target.points_cam.end(), moved.begin(), moved.end());
-    const mapping::Intensities& shades = it->second.cloud.intensities;
-    target.intensities.insert(target.intensities.end(), shades.begin(), shades.end());
+    if (!it->second.T_world_body) continue;  // still in the window
+    AppendCloud(it->second.cloud, T_ci_world * *it->second.T_world_body * T_body_cam_, true,
+                &target);
     ++taken;
   }
-  // Intensities only if every cloud of the target has them.
-  if (target.intensities.size() != target.points_cam.size()) target.intensities.clear();
   IcpResult result = AlignTo(target, *candidate, T_world_bi, t_ns, estimate->second, cloud, true);
   if (result.measurement) result.measurement->T_world_from = T_world_bi;
   return result;
@@ -155,19 +151,24 @@ std::optional<IcpFrontend::Cloud> IcpFrontend::Target(
   *t_target_ns = newest->first;
   const core::SE3d T_ci_world = (T_world_body.at(newest->first) * T_body_cam_).inverse();
   Cloud target;
-  bool shaded = true;
   for (const auto& [t_ns, cloud] : recent_) {
     const auto estimate = T_world_body.find(t_ns);
     if (estimate == T_world_body.end()) continue;
-    const mapping::PointCloud moved =
-        mapping::TransformCloud(T_ci_world * estimate->second * T_body_cam_, cloud.points_cam);
-    target.points_cam.insert(target.points_cam.end(), moved.begin(), moved.end());
-    target.intensities.insert(target.intensities.end(), cloud.intensities.begin(),
-                              cloud.intensities.end());
-    shaded = shaded && cloud.intensities.size() == cloud.points_cam.size();
+    AppendCloud(cloud, T_ci_world * estimate->second * T_body_cam_, config_.sequential_photometric,
+                &target);
   }
-  if (!shaded) target.intensities.clear();
   return target;
+}
+
+void IcpFrontend::AppendCloud(const Cloud& cloud, const core::SE3d& T_target_cloud,
+                              bool photometric, Cloud* target) {
+  const mapping::PointCloud moved = mapping::TransformCloud(T_target_cloud, cloud.points_cam);
+  target->points_cam.insert(target->points_cam.end(), moved.begin(), moved.end());
+  if (!photometric) return;
+  target->intensities.insert(target->intensities.end(), cloud.intensities.begin(),
+                             cloud.intensities.end());
+  // Intensities only if every cloud of the target has them.
+  if (target->intensities.size() != target->points_cam.size()) target->intensities.clear();
 }
 
 IcpResult IcpFrontend::AlignTo(const Cloud& target, int64_t t_target_ns,
@@ -203,7 +204,11 @@ IcpOutcome IcpFrontend::Gate(const mapping::RegistrationResult& registration,
   if (registration.degeneracy.rank < config_.min_constrained_directions) {
     return IcpOutcome::kDegenerate;
   }
-  if (registration.rms_residual_m > config_.max_rms_m) return IcpOutcome::kHighResidual;
+  if (registration.rms_residual_m > config_.max_rms_m ||
+      (config_.max_intensity_rms > 0.0 && registration.num_photometric > 0 &&
+       registration.rms_intensity > config_.max_intensity_rms)) {
+    return IcpOutcome::kHighResidual;
+  }
   if (result->correction_m > config_.max_correction_m ||
       result->correction_deg > config_.max_correction_deg) {
     return IcpOutcome::kLargeCorrection;

@@ -15,8 +15,9 @@
 //
 // Gating (the measurement is dropped, with the reason counted): registration not
 // converged, fewer than min_constrained_directions well-constrained directions, RMS
-// residual above max_rms_m, or a result farther from the initial estimate than
-// max_correction_m / max_correction_deg (the estimate is good to a few cm between
+// residual above max_rms_m (or, with the photometric term, its RMS above
+// max_intensity_rms gray levels: texture that does not match), or a result farther from the initial
+// estimate than max_correction_m / max_correction_deg (the estimate is good to a few cm between
 // keyframes, so a larger jump is a wrong local minimum, not a correction).
 //
 // Loop closures (loop_max_distance_m > 0): flat ground gives the sequential alignments
@@ -60,6 +61,7 @@ struct IcpConfig {
   int target_keyframes = 1;  // earlier keyframes whose clouds form the target
   int min_constrained_directions = 3;
   double max_rms_m = 0.1;
+  double max_intensity_rms = 0.0;  // gray levels, photometric alignments; 0 = no gate
   double max_correction_m = 0.3;
   double max_correction_deg = 3.0;
   double loop_max_distance_m = 0.0;  // loop closures (above); 0 = off
@@ -76,6 +78,7 @@ struct IcpConfig {
     v("target_keyframes", target_keyframes);
     v("min_constrained_directions", min_constrained_directions);
     v("max_rms_m", max_rms_m);
+    v("max_intensity_rms", max_intensity_rms);
     v("max_correction_m", max_correction_m);
     v("max_correction_deg", max_correction_deg);
     v("loop_max_distance_m", loop_max_distance_m);
@@ -117,7 +120,7 @@ class IcpFrontend {
   // for later keyframes. `T_world_body` holds the current estimates: t_ns's initial one
   // and the earlier keyframes' (those without an estimate are left out of the target).
   // `intensities`: empty, or one gray level per point for the photometric term.
-  IcpResult ProcessKeyframe(int64_t t_ns, mapping::PointCloud cloud_cam,
+  IcpResult ProcessKeyframe(int64_t t_ns, const mapping::PointCloud& cloud_cam,
                             const std::map<int64_t, core::SE3d>& T_world_body,
                             const mapping::Intensities& intensities = {});
   // Aligns the cloud of keyframe t_ns (processed last) to the archived keyframes near it
@@ -142,6 +145,10 @@ class IcpFrontend {
 
   std::optional<Cloud> Target(const std::map<int64_t, core::SE3d>& T_world_body,
                               int64_t* t_target_ns) const;
+  // Appends `cloud`, moved by T_target_cloud, to `target`, with its intensities if
+  // `photometric` (the target keeps intensities only while every cloud in it has them).
+  static void AppendCloud(const Cloud& cloud, const core::SE3d& T_target_cloud, bool photometric,
+                          Cloud* target);
   // The archived keyframe nearest to `centroid_world`, or none.
   std::optional<int64_t> LoopCandidate(int64_t t_ns, const Eigen::Vector3d& centroid_world) const;
   // Aligns `cloud` (keyframe t_ns, estimate T_world_bj) to `target` in the camera frame of

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -277,6 +278,49 @@ TEST(IcpFrontendTest, LoopClosureOverTexturedGroundRecoversTheDrift) {
   EXPECT_EQ(icp.CloseLoop(t1, far).outcome, IcpOutcome::kNoTarget);
   icp.RemoveKeyframe(kT0);
   EXPECT_EQ(icp.CloseLoop(t1, estimates).outcome, IcpOutcome::kNoTarget);
+}
+
+// The loop target is the nearest archived keyframe with its neighbours in time, and a
+// loop whose texture does not match is gated out.
+TEST(IcpFrontendTest, LoopTargetTakesNeighboursAndTextureMustMatch) {
+  IcpConfig config = Config();
+  config.loop_max_distance_m = 2.0;
+  config.loop_target_keyframes = 3;
+  config.max_intensity_rms = 10.0;
+  config.registration.intensity_weight_m = 0.01;
+  config.Validate();
+  const auto run = [&](const IcpConfig& c, bool scramble) {
+    IcpFrontend icp(c, TBodyCam());
+    // Four keyframes 0.6 m apart along x, all left the window.
+    for (int64_t k = 0; k < 4; ++k) {
+      const int64_t t = kT0 + k * 1'000'000'000;
+      const core::SE3d T = TWorldBody(Eigen::Vector3d(0.6 * k, 0.0, 4.0), 0.0);
+      const mapping::PointCloud cloud = CloudSeenFrom(T, false, 0.01 * k, 1 + k);
+      icp.ProcessKeyframe(t, cloud, {{t, T}}, GroundTexture(cloud, T));
+      icp.SetFinalPose(t, T);
+    }
+    // Back over keyframe 2 a minute later.
+    const int64_t t = kT0 + 60'000'000'000;
+    const core::SE3d T = TWorldBody(Eigen::Vector3d(1.25, 0.1, 4.0), 30.0 * kDegToRad);
+    const mapping::PointCloud cloud = CloudSeenFrom(T, false, 0.025, 9);
+    mapping::Intensities shades = GroundTexture(cloud, T);
+    if (scramble) std::reverse(shades.begin(), shades.end());
+    const std::map<int64_t, core::SE3d> estimates = {{t, T}};
+    icp.ProcessKeyframe(t, cloud, estimates, shades);
+    return icp.CloseLoop(t, estimates);
+  };
+  const IcpResult three = run(config, false);
+  ASSERT_EQ(three.outcome, IcpOutcome::kAccepted) << three.registration.failure;
+  EXPECT_EQ(three.t_target_ns, kT0 + 2'000'000'000);  // the nearest
+  IcpConfig single = config;
+  single.loop_target_keyframes = 1;
+  const IcpResult one = run(single, false);
+  ASSERT_EQ(one.outcome, IcpOutcome::kAccepted) << one.registration.failure;
+  EXPECT_GT(three.registration.num_target_points, 1.1 * one.registration.num_target_points);
+  EXPECT_LT(three.registration.rms_intensity, config.max_intensity_rms);
+  const IcpResult scrambled = run(config, true);
+  EXPECT_EQ(scrambled.outcome, IcpOutcome::kHighResidual);
+  EXPECT_GT(scrambled.registration.rms_intensity, config.max_intensity_rms);
 }
 
 // Sequential alignments align texture only with sequential_photometric.

@@ -52,8 +52,8 @@ DenseStereoConfig Config(int downsample, double voxel_size_m) {
   return config;
 }
 
-// Each point's gray level is the blurred left image at the pixel it projects to (at the
-// matching resolution without refinement).
+// Each point's gray level is the blurred left image at the pixel it projects to, at the
+// resolution the points come from (1/downsample).
 void ExpectIntensitiesOfTheBlurredLeftImage(const cv::Mat& left, const DenseStereoResult& result,
                                             int downsample, const DenseStereoConfig& config) {
   ASSERT_EQ(result.intensity_rect0.size(), result.cloud_rect0.size());
@@ -124,6 +124,8 @@ TEST(DenseStereoTest, RefinementRemovesPixelLocking) {
         config.refine_half_px = refined ? 6 : 0;
         const DenseStereoResult result = DenseStereo(config, kCamera).Compute(left, right);
         ASSERT_GT(result.cloud_rect0.size(), 5000u);
+        // Refined points come from the full-resolution pixels, and so do their gray levels.
+        ExpectIntensitiesOfTheBlurredLeftImage(left, result, refined ? 1 : downsample, config);
         for (const Eigen::Vector3f& p : result.cloud_rect0) {
           error[refined] += std::abs(fb / p.z() - disparity);
         }

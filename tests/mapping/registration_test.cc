@@ -8,6 +8,7 @@
 #include <random>
 
 #include "core/config.h"
+#include "core/error.h"
 #include "core/lie.h"
 #include "mapping/plane_target.h"
 
@@ -193,6 +194,27 @@ TEST(RegistrationTest, TexturedFlatGroundIsAlignedInEveryDirection) {
   const RegistrationResult geometric = RegisterClouds(target, source, core::SE3d(), config);
   EXPECT_EQ(geometric.degeneracy.rank, 3);
   EXPECT_EQ(geometric.num_photometric, 0);
+  // The PCL methods align geometry only, and are evaluated so.
+  config.method = RegistrationMethod::kPclGicp;
+  const RegistrationResult gicp = RegisterClouds(target, source, core::SE3d(), config,
+                                                 GroundTexture(target), GroundTexture(ground));
+  EXPECT_EQ(gicp.num_photometric, 0);
+  EXPECT_LE(gicp.degeneracy.rank, 3);
+}
+
+TEST(RegistrationTest, IntensityCountsMustMatchThePoints) {
+  SceneSampler sampler(5, 0.005);
+  PointCloud cloud;
+  sampler.AddRectangle(2, 0.0, {-2, -2}, {2, 2}, 2000, &cloud);
+  RegistrationConfig config = Config(RegistrationMethod::kPointToPlane);
+  config.intensity_weight_m = 0.01;
+  CloudRegistration registration(config);
+  EXPECT_THROW(registration.SetTarget(cloud, Intensities(10, 1.0f)), core::InputError);
+  registration.SetTarget(cloud, GroundTexture(cloud));
+  EXPECT_THROW(registration.Align(cloud, core::SE3d(), Intensities(10, 1.0f)), core::InputError);
+  EXPECT_THROW(PlaneTarget(cloud, 10, 1.0, Intensities(3, 1.0f)), core::InputError);
+  // One cloud without intensities: geometry alone, no error.
+  EXPECT_EQ(registration.Align(cloud, core::SE3d()).num_photometric, 0);
 }
 
 // Gray levels of a smooth pattern over the scene (periods of tens of metres, so that the

@@ -7,6 +7,9 @@
 //    own point_to_plane vs PCL LM-ICP (the seed's method) vs PCL GICP on the same clouds
 //    and voxel size; counters give the error against relative.txt. Targets: <= 25 ms per
 //    pair, >= 20x faster than LM-ICP at equal or better accuracy.
+//  - BM_LoopClosureAlignment: a loop closure over rendered flat ground (two keyframes of
+//    adjacent survey lines), geometry alone vs with the photometric term; counters give the
+//    error against the true relative pose. Target: <= 25 ms per pair.
 //  - BM_Fusion: one keyframe cloud into the voxel map and the elevation grid. Target: 5 ms.
 //  - BM_SimulatedLanding: a lawnmower flight (99 keyframes over 24 x 18 m) at 4 or 6 m
 //    over the default scene, fused with the true poses, evaluated for landing and compared
@@ -16,6 +19,7 @@
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Geometry>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/core.hpp>
@@ -59,10 +63,12 @@ core::CameraCalibration PinholeCamera() {
   return c;
 }
 
-// Looking straight down (camera x = world x, camera y = world -y), `altitude_m` above the
-// ground at (x, y).
-core::SE3d DownwardPose(double x, double y, double altitude_m) {
-  const Eigen::Matrix3d R_world_cam = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
+// Looking straight down (camera x = world x, camera y = world -y, then turned by yaw_rad
+// about the vertical), `altitude_m` above the ground at (x, y).
+core::SE3d DownwardPose(double x, double y, double altitude_m, double yaw_rad = 0.0) {
+  const Eigen::Matrix3d R_world_cam =
+      Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+      Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();
   return core::SE3d(R_world_cam,
                     Eigen::Vector3d(x, y, DefaultScene().terrain.Height(x, y) + altitude_m));
 }
@@ -182,6 +188,48 @@ BENCHMARK(BM_Registration)
                     static_cast<int>(mapping::RegistrationMethod::kPclNonLinearIcp),
                     static_cast<int>(mapping::RegistrationMethod::kPclGicp)},
                    {10, 25}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// A loop closure over flat textured ground: keyframe pairs rendered 1.5 m apart at 5 m,
+// the second turned by 180 deg (the next line of a lawn-mower survey), clouds from the
+// pipelines' dense stereo; the second cloud is aligned to the first from a guess 3 cm and
+// 0.3 deg off, with the photometric term at intensity_weight_m = weight_um / 1e6 (0 =
+// geometry alone). Counters: error against the true relative pose, horizontal and in
+// rotation, and the rank.
+void BM_LoopClosureAlignment(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const core::SE3d T_world_c0 = DownwardPose(6.0, 4.0, 5.0);  // KeyframePair()'s
+  const core::SE3d T_world_c1 = DownwardPose(7.5, 4.3, 5.0, M_PI);
+  const mapping::DenseStereo stereo(mapping::GroundStereoDefaults(), kCamera);
+  static const mapping::DenseStereoResult target =
+      stereo.Compute(KeyframePair().left, KeyframePair().right);
+  static const StereoPair pair1 = Render(T_world_c1, 1);
+  static const mapping::DenseStereoResult source = stereo.Compute(pair1.left, pair1.right);
+  const core::SE3d truth = T_world_c0.inverse() * T_world_c1;
+  const core::SE3d guess =
+      truth * core::SE3d(core::ExpSO3(Eigen::Vector3d(0.0, 0.0, 0.3 * kDegToRad)),
+                         Eigen::Vector3d(0.02, -0.02, 0.01));
+  mapping::RegistrationConfig config;
+  config.intensity_weight_m = static_cast<double>(state.range(0)) * 1e-6;
+  config.Validate();
+  mapping::RegistrationResult result;
+  for (auto _ : state) {
+    result = mapping::RegisterClouds(target.cloud_rect0, source.cloud_rect0, guess, config,
+                                     target.intensity_rect0, source.intensity_rect0);
+  }
+  const core::SE3d error = truth.inverse() * result.T_target_source;
+  state.counters["err_xy_mm"] = 1e3 * error.translation().head<2>().norm();
+  state.counters["err_deg"] = Eigen::AngleAxisd(error.quaternion()).angle() / kDegToRad;
+  state.counters["rank"] = result.degeneracy.rank;
+  state.counters["photometric"] = result.num_photometric;
+  cv::setNumThreads(-1);
+}
+BENCHMARK(BM_LoopClosureAlignment)
+    ->ArgName("weight_um")
+    ->Arg(0)
+    ->Arg(2000)
+    ->Arg(12000)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
