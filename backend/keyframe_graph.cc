@@ -8,6 +8,7 @@
 #include <iterator>
 #include <sstream>
 #include <utility>
+#include <vector>
 
 #include "core/error.h"
 #include "factors/imu_factor.h"
@@ -293,7 +294,10 @@ void KeyframeGraph::AddRelativePoses(const KeyframeInput& input) {
     }
     const core::Matrix6d information =
         measurement.information * config_.factors.icp.information_scale;
-    double* pose_to = keyframes_.at(measurement.t_to_ns).state.pose.data();
+    std::vector<double*> blocks = {keyframes_.at(measurement.t_to_ns).state.pose.data()};
+    if (!fixed_from) {
+      blocks.insert(blocks.begin(), keyframes_.at(measurement.t_from_ns).state.pose.data());
+    }
     std::unique_ptr<ceres::CostFunction> cost;
     try {
       cost.reset(fixed_from
@@ -304,13 +308,8 @@ void KeyframeGraph::AddRelativePoses(const KeyframeInput& input) {
       ++counters_.rejected_relative_poses;
       continue;
     }
-    if (fixed_from) {
-      ++counters_.fixed_from_relative_poses;
-      graph_.AddFactor(source, std::move(cost), MakeLossPtr(config_.factors.icp.loss), {pose_to});
-    } else {
-      graph_.AddFactor(source, std::move(cost), MakeLossPtr(config_.factors.icp.loss),
-                       {keyframes_.at(measurement.t_from_ns).state.pose.data(), pose_to});
-    }
+    if (fixed_from) ++counters_.fixed_from_relative_poses;
+    graph_.AddFactor(source, std::move(cost), MakeLossPtr(config_.factors.icp.loss), blocks);
   }
 }
 

@@ -2,10 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
-#include <string>
 #include <utility>
-
-#include "core/error.h"
 
 namespace perch::mapping {
 
@@ -30,10 +27,7 @@ PlaneTarget::PlaneTarget(const PointCloud& points, int normal_neighbors, double 
       intensities_(std::move(intensities)),
       has_gradient_(intensities_.empty() ? 0 : points_.size(), 0),
       gradients_(intensities_.empty() ? 0 : points_.size(), Eigen::Vector3f::Zero()) {
-  if (!intensities_.empty() && intensities_.size() != points_.size()) {
-    throw core::InputError("plane target: " + std::to_string(intensities_.size()) +
-                           " intensities for " + std::to_string(points_.size()) + " points");
-  }
+  CheckIntensityCount(intensities_, points_.size(), "plane target");
 }
 
 void PlaneTarget::Describe(int i) {
@@ -96,10 +90,7 @@ PointToPlaneSystem PlaneTarget::Linearize(const PointCloud& source,
                                           const core::SE3d& T_target_source,
                                           const PointToPlaneOptions& options,
                                           std::vector<int>* matches) {
-  if (!source_intensities.empty() && source_intensities.size() != source.size()) {
-    throw core::InputError("plane target: " + std::to_string(source_intensities.size()) +
-                           " intensities for " + std::to_string(source.size()) + " source points");
-  }
+  CheckIntensityCount(source_intensities, source.size(), "plane target source");
   const bool photometric =
       options.intensity_weight_m > 0.0 && !intensities_.empty() && !source_intensities.empty();
   const double k = options.intensity_weight_m;

@@ -16,6 +16,12 @@ PointCloud FiniteOnly(const PointCloud& cloud) {
   return out;
 }
 
+void CheckIntensityCount(const Intensities& intensities, size_t num_points, const char* what) {
+  if (intensities.empty() || intensities.size() == num_points) return;
+  throw core::InputError(std::string(what) + ": " + std::to_string(intensities.size()) +
+                         " intensities for " + std::to_string(num_points) + " points");
+}
+
 Eigen::Vector3d Centroid(const PointCloud& cloud) {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3f& p : cloud) sum += p.cast<double>();
@@ -39,11 +45,8 @@ PointCloud VoxelDownsample(const PointCloud& cloud, double voxel_size_m) {
 
 PointCloud VoxelDownsample(const PointCloud& cloud, const Intensities& intensities,
                            double voxel_size_m, Intensities* intensities_out) {
+  CheckIntensityCount(intensities, cloud.size(), "voxel downsampling");
   const bool shaded = !intensities.empty();
-  if (shaded && intensities.size() != cloud.size()) {
-    throw core::InputError("voxel downsampling: " + std::to_string(intensities.size()) +
-                           " intensities for " + std::to_string(cloud.size()) + " points");
-  }
   if (intensities_out != nullptr) intensities_out->clear();
   const bool voxelize = voxel_size_m > 0.0;
   const double inv_size = voxelize ? 1.0 / voxel_size_m : 0.0;

@@ -25,6 +25,10 @@ inline bool IsFinite(const Eigen::Vector3f& p) {
 // The points with finite coordinates, in their order.
 PointCloud FiniteOnly(const PointCloud& cloud);
 
+// Throws core::InputError naming `what` unless `intensities` is empty or has one value per
+// point of a cloud of `num_points`.
+void CheckIntensityCount(const Intensities& intensities, size_t num_points, const char* what);
+
 // The mean of the points (computed in double); zero for an empty cloud.
 Eigen::Vector3d Centroid(const PointCloud& cloud);
 

@@ -264,7 +264,7 @@ void Pipeline::AlignKeyframe(KeyframeJob* job) {
   double ms = MsSince(start);
   job->timings.emplace_back("icp", ms);
   log("sequential", std::move(icp), ms);
-  if (config_.icp.loop_max_distance_m <= 0.0) return;
+  if (!icp_->closes_loops()) return;
   start = Clock::now();
   icp = icp_->CloseLoop(input.t_ns, T_world_body);
   ms = MsSince(start);

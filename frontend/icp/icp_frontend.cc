@@ -72,7 +72,7 @@ IcpResult IcpFrontend::ProcessKeyframe(int64_t t_ns, const mapping::PointCloud& 
     result = AlignTo(*target, t_target_ns, T_world_body.at(t_target_ns), t_ns, estimate->second,
                      cloud, config_.sequential_photometric);
   }
-  if (config_.loop_max_distance_m > 0.0) archive_[t_ns].cloud = cloud;
+  if (closes_loops()) archive_[t_ns].cloud = cloud;
   recent_.emplace_back(t_ns, std::move(cloud));
   while (static_cast<int>(recent_.size()) > config_.target_keyframes) recent_.pop_front();
   return result;

@@ -129,6 +129,7 @@ class IcpFrontend {
   IcpResult CloseLoop(int64_t t_ns, const std::map<int64_t, core::SE3d>& T_world_body);
   // The final estimate of a keyframe that left the window: it may now close loops.
   void SetFinalPose(int64_t t_ns, const core::SE3d& T_world_body);
+  bool closes_loops() const { return config_.loop_max_distance_m > 0.0; }
   // Forgets a keyframe (e.g. one the backend rejected), so it is never a target.
   void RemoveKeyframe(int64_t t_ns);
 
