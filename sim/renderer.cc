@@ -478,9 +478,21 @@ PACKET_INLINE F SampleTrilinear(const Texture& texture, IntLanes<F> l0, F f, F u
   return value;
 }
 
-// Renders row v in packets of N pixels.
+// Stores the first `count` lanes of `values` at out[0..count).
+template <class V, class T>
+PACKET_INLINE void StoreLanes(const V& values, int count, T* out) {
+  if (count * sizeof(T) == sizeof(V)) {
+    std::memcpy(out, &values, sizeof(V));
+  } else {  // the row's last packet, partly padding
+    for (int lane = 0; lane < count; ++lane) out[lane] = values[lane];
+  }
+}
+
+// Renders row v in packets of N pixels: into `out`, or, when `out_intensity` is given, the
+// noiseless intensity gain * texture (background for a miss) into it instead.
 template <int N>
-PACKET_INLINE void RenderRow(const Frame& frame, int v, uint8_t* out, float* out_depth) {
+PACKET_INLINE void RenderRow(const Frame& frame, int v, uint8_t* out, float* out_depth,
+                             float* out_intensity) {
   using F = typename Lanes<N>::F;
   using I = typename Lanes<N>::I;
   float guess = 0.0f;     // hit depth of the pixel left of the current guess group
@@ -512,6 +524,13 @@ PACKET_INLINE void RenderRow(const Frame& frame, int v, uint8_t* out, float* out
     const F tu = frame.tex_u + t * dx * frame.texels_per_cell;
     const F tv = frame.tex_v + t * dy * frame.texels_per_cell;
     F value = frame.gain * SampleTrilinear(*frame.texture, l0, level - Convert<F>(l0), tu, tv);
+    const int count = std::min(N, frame.width - u0);
+    if (out_depth != nullptr) StoreLanes(t, count, out_depth + u0);
+    if (out_intensity != nullptr) {
+      const F miss = Splat<F>(static_cast<float>(frame.background));
+      StoreLanes(F(t > 0.0f ? value : miss), count, out_intensity + u0);
+      continue;
+    }
     if (frame.sigma > 0.0f) {
       F noise;
       for (int lane = 0; lane < N; ++lane) {
@@ -522,35 +541,41 @@ PACKET_INLINE void RenderRow(const Frame& frame, int v, uint8_t* out, float* out
     }
     const I gray = t > 0.0f ? Convert<I>(Min(Max(value, Splat<F>(0.0f)), Splat<F>(255.0f)) + 0.5f)
                             : Splat<I>(static_cast<int32_t>(frame.background));
-    const auto bytes = Convert<typename Lanes<N>::Bytes>(gray);
-    if (u0 + N <= frame.width) {
-      std::memcpy(out + u0, &bytes, sizeof(bytes));
-      if (out_depth != nullptr) std::memcpy(out_depth + u0, &t, sizeof(t));
-    } else {  // the row's last packet, partly padding
-      for (int lane = 0; u0 + lane < frame.width; ++lane) {
-        out[u0 + lane] = bytes[lane];
-        if (out_depth != nullptr) out_depth[u0 + lane] = t[lane];
-      }
-    }
+    StoreLanes(Convert<typename Lanes<N>::Bytes>(gray), count, out + u0);
   }
 }
 
-void RenderRows4(const Frame& frame, const cv::Range& rows, cv::Mat* image, cv::Mat* depth) {
+// The rows of `image`, `depth` and `intensity` that RenderRow writes (null when absent).
+struct RowOutputs {
+  cv::Mat* image;
+  cv::Mat* depth;
+  cv::Mat* intensity;
+
+  uint8_t* Image(int v) const { return image != nullptr ? image->ptr<uint8_t>(v) : nullptr; }
+  float* Depth(int v) const { return depth != nullptr ? depth->ptr<float>(v) : nullptr; }
+  float* Intensity(int v) const {
+    return intensity != nullptr ? intensity->ptr<float>(v) : nullptr;
+  }
+};
+
+void RenderRows4(const Frame& frame, const cv::Range& rows, const RowOutputs& out) {
   for (int v = rows.start; v < rows.end; ++v) {
-    RenderRow<4>(frame, v, image->ptr<uint8_t>(v),
-                 depth != nullptr ? depth->ptr<float>(v) : nullptr);
+    RenderRow<4>(frame, v, out.Image(v), out.Depth(v), out.Intensity(v));
   }
 }
 
 #if PERCH_RENDERER_AVX2
 __attribute__((target("avx2"))) void RenderRows8(const Frame& frame, const cv::Range& rows,
-                                                 cv::Mat* image, cv::Mat* depth) {
+                                                 const RowOutputs& out) {
   for (int v = rows.start; v < rows.end; ++v) {
-    RenderRow<8>(frame, v, image->ptr<uint8_t>(v),
-                 depth != nullptr ? depth->ptr<float>(v) : nullptr);
+    RenderRow<8>(frame, v, out.Image(v), out.Depth(v), out.Intensity(v));
   }
 }
 #endif
+
+uint64_t NoiseKey(const RenderOptions& options) {
+  return Mix(options.noise_seed ^ Mix(static_cast<uint64_t>(options.frame_index)));
+}
 
 bool CpuHasAvx2() {
 #if PERCH_RENDERER_AVX2
@@ -614,7 +639,51 @@ Renderer::Renderer(const Scene& scene, const core::CameraCalibration& calibratio
 void Renderer::Render(const core::SE3d& T_world_cam, const RenderOptions& options, cv::Mat* image,
                       cv::Mat* depth) const {
   image->create(height_, width_, CV_8UC1);
+  RenderPass(T_world_cam, options, image, depth, nullptr);
+}
+
+void Renderer::RenderExposure(const std::vector<core::SE3d>& T_world_cam_exposure,
+                              const RenderOptions& options, cv::Mat* image, cv::Mat* depth) const {
+  const size_t count = T_world_cam_exposure.size();
+  const size_t middle = count / 2;
+  if (count == 1) return Render(T_world_cam_exposure[middle], options, image, depth);
+  cv::Mat sum(height_, width_, CV_32FC1), intensity(height_, width_, CV_32FC1);
+  cv::Mat middle_depth(height_, width_, CV_32FC1);
+  for (size_t k = 0; k < count; ++k) {
+    RenderPass(T_world_cam_exposure[k], options, nullptr, k == middle ? &middle_depth : nullptr,
+               k == 0 ? &sum : &intensity);
+    if (k > 0) sum += intensity;
+  }
+  // Noise and rounding as RenderRow does, once, on the mean.
+  const uint64_t noise_key = NoiseKey(options);
+  const float sigma = static_cast<float>(options.noise_sigma_gray);
+  const float inv_count = 1.0f / static_cast<float>(count);
+  image->create(height_, width_, CV_8UC1);
+  cv::parallel_for_(cv::Range(0, height_), [&](const cv::Range& rows) {
+    for (int v = rows.start; v < rows.end; ++v) {
+      const float* mean = sum.ptr<float>(v);
+      const float* z = middle_depth.ptr<float>(v);
+      uint8_t* out = image->ptr<uint8_t>(v);
+      for (int u = 0; u < width_; ++u) {
+        if (!(z[u] > 0.0f)) {
+          out[u] = options.background;
+          continue;
+        }
+        const uint64_t pixel = static_cast<uint64_t>(v) * width_ + u;
+        float value = mean[u] * inv_count;
+        if (sigma > 0.0f) value += sigma * GaussianFromBits(Mix(noise_key + pixel));
+        out[u] = static_cast<uint8_t>(std::min(std::max(value, 0.0f), 255.0f) + 0.5f);
+      }
+    }
+  });
+  if (depth != nullptr) *depth = middle_depth;
+}
+
+void Renderer::RenderPass(const core::SE3d& T_world_cam, const RenderOptions& options,
+                          cv::Mat* image, cv::Mat* depth, cv::Mat* intensity) const {
   if (depth != nullptr) depth->create(height_, width_, CV_32FC1);
+  if (intensity != nullptr) intensity->create(height_, width_, CV_32FC1);
+  const RowOutputs out{intensity != nullptr ? nullptr : image, depth, intensity};
   const Heightfield& terrain = scene_.terrain;
   const Texture& texture = scene_.texture;
   const double inv_cell = 1.0 / terrain.cell_size_m();
@@ -642,7 +711,7 @@ void Renderer::Render(const core::SE3d& T_world_cam, const RenderOptions& option
   frame.texels_per_cell = static_cast<float>(terrain.cell_size_m() * inv_texel);
   frame.inv_texel = static_cast<float>(inv_texel);
   frame.coarsest_level = texture.num_levels() - 1;
-  frame.noise_key = Mix(options.noise_seed ^ Mix(static_cast<uint64_t>(options.frame_index)));
+  frame.noise_key = NoiseKey(options);
   frame.gain = static_cast<float>(options.gain);
   frame.sigma = static_cast<float>(options.noise_sigma_gray);
   frame.background = options.background;
@@ -654,9 +723,9 @@ void Renderer::Render(const core::SE3d& T_world_cam, const RenderOptions& option
   frame.pixel_scales = pixel_scales_.data();
   cv::parallel_for_(cv::Range(0, height_), [&](const cv::Range& rows) {
 #if PERCH_RENDERER_AVX2
-    if (eight_lanes_) return RenderRows8(frame, rows, image, depth);
+    if (eight_lanes_) return RenderRows8(frame, rows, out);
 #endif
-    RenderRows4(frame, rows, image, depth);
+    RenderRows4(frame, rows, out);
   });
 }
 

@@ -81,10 +81,22 @@ class Renderer {
   void Render(const core::SE3d& T_world_cam, const RenderOptions& options, cv::Mat* image,
               cv::Mat* depth = nullptr) const;
 
+  // Motion blur: the mean of the noiseless renders at the poses of `T_world_cam_exposure`
+  // (non-empty, spread over the exposure), then noise and rounding once, as Render does.
+  // The middle pose (index size / 2) gives `depth` and the pixels that miss the terrain
+  // (`background`). One pose is Render; each further pose costs about one more render.
+  void RenderExposure(const std::vector<core::SE3d>& T_world_cam_exposure,
+                      const RenderOptions& options, cv::Mat* image, cv::Mat* depth = nullptr) const;
+
   int width() const { return width_; }
   int height() const { return height_; }
 
  private:
+  // Render into `image` (CV_8UC1, allocated by the caller), or into `intensity` (noiseless
+  // gain * texture, CV_32FC1) when that is given; `depth` and `intensity` may be null.
+  void RenderPass(const core::SE3d& T_world_cam, const RenderOptions& options, cv::Mat* image,
+                  cv::Mat* depth, cv::Mat* intensity) const;
+
   const Scene& scene_;
   int width_ = 0;
   int height_ = 0;

@@ -12,13 +12,17 @@
 #include <vector>
 
 #include "core/atomic_file.h"
+#include "core/camera_model.h"
 #include "core/config.h"
 #include "core/error.h"
 #include "core/time.h"
 #include "sim/dataset_writer.h"
+#include "sim/imu_residual.h"
 #include "sim/imu_simulator.h"
 #include "sim/landing_truth.h"
+#include "sim/motion_blur.h"
 #include "sim/renderer.h"
+#include "sim/rotor_vibration.h"
 #include "sim/terrain.h"
 #include "sim/trajectory.h"
 
@@ -26,11 +30,29 @@ namespace perch::sim {
 namespace {
 
 constexpr double kTwoPi = 6.28318530717958647692;
-// The body must stay this far above the terrain (obstacles included) for the whole flight.
+// The body must stay this far above the terrain (obstacles included) for the whole flight,
+// except for a take-off: until it first gets there, it may be lower (but above the ground)
+// within kTakeOffRadius of where it starts.
 constexpr double kMinClearance = 0.3;
+constexpr double kTakeOffRadius = 0.5;
 
-// Random streams of one seed (DeriveSeed); fixed numbers, so outputs stay reproducible.
-enum Stream : uint64_t { kScene, kImu, kFaults, kLeftNoise, kRightNoise, kExposure, kImuGaps };
+// A replayed residual's mean rate may differ this much (relative) from sensors.imu_rate_hz;
+// real stamps jitter, a different nominal rate is far outside.
+constexpr double kResidualRateTolerance = 0.01;
+
+// Random streams of one seed (DeriveSeed); fixed numbers, so outputs stay reproducible. New
+// consumers get new numbers at the end, so the existing streams do not change.
+enum Stream : uint64_t {
+  kScene,
+  kImu,
+  kFaults,
+  kLeftNoise,
+  kRightNoise,
+  kExposure,
+  kImuGaps,
+  kVibration,
+  kImuResidual
+};
 
 int64_t SampleTime(int64_t k, double rate_hz) {
   return std::llround(static_cast<double>(k) * 1e9 / rate_hz);
@@ -100,6 +122,8 @@ size_t ApplyImuGaps(const SimulationConfig& config, int64_t duration_ns,
 void CheckFlightOverTerrain(const FlightTrajectory& trajectory, const Scene& scene) {
   constexpr int64_t kStepNs = 100'000'000;
   const Heightfield& terrain = scene.terrain;
+  const Eigen::Vector3d start = trajectory.At(0).p_world;
+  bool cleared = false;  // has reached kMinClearance
   for (int64_t t_ns = 0; t_ns <= trajectory.duration_ns(); t_ns += kStepNs) {
     const Eigen::Vector3d p = trajectory.At(t_ns).p_world;
     const std::string where = "at t = " + Fixed(core::NsToSeconds(t_ns)) + " s the flight is at (" +
@@ -111,10 +135,17 @@ void CheckFlightOverTerrain(const FlightTrajectory& trajectory, const Scene& sce
           Fixed(terrain.max_y_m()) + "]; enlarge scene.terrain or shrink the flight pattern");
     }
     const double ground = terrain.Height(p.x(), p.y());
-    if (p.z() - ground < kMinClearance) {
+    const double clearance = p.z() - ground;
+    cleared = cleared || clearance >= kMinClearance;
+    const bool taking_off = !cleared && (p - start).head<2>().norm() <= kTakeOffRadius;
+    if (clearance < kMinClearance && !taking_off) {
       throw core::DegenerateInputError(where + ", less than " + Fixed(kMinClearance) +
                                        " m above the ground at " + Fixed(ground) +
                                        " m; raise the flight altitudes");
+    }
+    if (clearance <= 0.0) {
+      throw core::DegenerateInputError(where + ", not above the ground at " + Fixed(ground) +
+                                       " m; raise flight.start_altitude");
     }
   }
 }
@@ -208,6 +239,7 @@ void RenderFrames(const SimulationConfig& config, const Scene& scene,
   const core::CameraCalibration right_calibration = sensors.Camera(1);
   const Renderer left(scene, left_calibration);
   const Renderer right(scene, right_calibration);
+  const core::CameraModel left_camera(left_calibration);
   const uint64_t seed = static_cast<uint64_t>(config.seed);
   const double exposure_phase = kTwoPi * Random(DeriveSeed(seed, kExposure)).Uniform();
 
@@ -215,7 +247,19 @@ void RenderFrames(const SimulationConfig& config, const Scene& scene,
   for (size_t k = 0; k < frames.size(); ++k) {
     const CameraFrame& frame = frames[k];
     if (frame.left) {
-      const core::SE3d T_world_body = trajectory.At(frame.t_ns).T_world_body();
+      // Both cameras expose together; cam0's image motion sets the number of renders.
+      const std::vector<int64_t> exposure =
+          ExposureTimes(trajectory, scene.terrain, left_camera, left_calibration.T_body_cam,
+                        frame.t_ns, sensors.exposure_time_s, sensors.motion_blur_max_samples);
+      std::vector<core::SE3d> T_world_body;
+      for (const int64_t t_ns : exposure) {
+        T_world_body.push_back(trajectory.At(t_ns).T_world_body());
+      }
+      const auto camera_poses = [&](const core::SE3d& T_body_cam) {
+        std::vector<core::SE3d> T_world_cam;
+        for (const core::SE3d& T : T_world_body) T_world_cam.push_back(T * T_body_cam);
+        return T_world_cam;
+      };
       RenderOptions options;
       options.gain =
           1.0 + sensors.exposure_variation *
@@ -225,14 +269,14 @@ void RenderFrames(const SimulationConfig& config, const Scene& scene,
       options.frame_index = static_cast<int64_t>(k);
       options.noise_seed = DeriveSeed(seed, kLeftNoise);
       cv::Mat image, depth;
-      left.Render(T_world_body * left_calibration.T_body_cam, options, &image,
-                  config.output.depth ? &depth : nullptr);
+      left.RenderExposure(camera_poses(left_calibration.T_body_cam), options, &image,
+                          config.output.depth ? &depth : nullptr);
       sink.Push({0, frame.stamp_ns, image});
       if (config.output.depth) sink.Push({-1, frame.stamp_ns, depth});
       if (frame.right) {
         options.noise_seed = DeriveSeed(seed, kRightNoise);
         cv::Mat right_image;
-        right.Render(T_world_body * right_calibration.T_body_cam, options, &right_image);
+        right.RenderExposure(camera_poses(right_calibration.T_body_cam), options, &right_image);
         sink.Push({1, frame.stamp_ns, right_image});
       }
     }
@@ -262,6 +306,38 @@ Eigen::Vector3d ToVector3(const std::vector<double>& values) {
   return Eigen::Vector3d(values[0], values[1], values[2]);
 }
 
+// The replayed residual of sensors.imu_residual_file (empty when there is none), checked
+// against the IMU rate. Throws core::InputError naming the key.
+std::vector<core::ImuSample> LoadResidual(const SensorConfig& sensors) {
+  if (sensors.imu_residual_file.empty()) return {};
+  const std::string key = "sensors.imu_residual_file: ";
+  std::vector<core::ImuSample> residual;
+  try {
+    residual = LoadImuResidual(sensors.imu_residual_file);
+  } catch (const core::InputError& e) {
+    throw core::InputError(key + e.what() + " (relative paths start at the working directory)");
+  }
+  const double rate_hz = static_cast<double>(residual.size() - 1) /
+                         core::NsToSeconds(residual.back().t_ns - residual.front().t_ns);
+  if (std::abs(rate_hz / sensors.imu_rate_hz - 1.0) > kResidualRateTolerance) {
+    throw core::InputError(key + sensors.imu_residual_file + ": sampled at " + Fixed(rate_hz) +
+                           " Hz, but sensors.imu_rate_hz is " + Fixed(sensors.imu_rate_hz));
+  }
+  return residual;
+}
+
+// Index of the residual sample replayed at t = 0: imu_residual_start_s into it (wrapping), or
+// drawn from the seed when that is negative.
+size_t ResidualStart(const SimulationConfig& config, size_t residual_size) {
+  const double start_s = config.sensors.imu_residual_start_s;
+  if (start_s >= 0.0) {
+    return static_cast<size_t>(std::llround(start_s * config.sensors.imu_rate_hz)) % residual_size;
+  }
+  Random random(DeriveSeed(static_cast<uint64_t>(config.seed), kImuResidual));
+  return std::min(static_cast<size_t>(random.Uniform() * static_cast<double>(residual_size)),
+                  residual_size - 1);
+}
+
 }  // namespace
 
 SimulationSummary RunSimulation(const SimulationConfig& config,
@@ -281,7 +357,15 @@ SimulationSummary RunSimulation(const SimulationConfig& config,
   imu_options.initial_gyro_bias = ToVector3(config.sensors.initial_gyro_bias);
   imu_options.initial_accel_bias = ToVector3(config.sensors.initial_accel_bias);
   Random imu_random(DeriveSeed(seed, kImu));
-  const SimulatedImu imu = SimulateImu(trajectory, imu_options, &imu_random);
+  SimulatedImu imu = SimulateImu(trajectory, imu_options, &imu_random);
+  if (config.sensors.vibration.enabled()) {
+    Random vibration_random(DeriveSeed(seed, kVibration));
+    AddRotorVibration(config.sensors.vibration, trajectory, &vibration_random, &imu.samples);
+  }
+  const std::vector<core::ImuSample> residual = LoadResidual(config.sensors);
+  if (!residual.empty()) {
+    AddImuResidual(residual, ResidualStart(config, residual.size()), &imu.samples);
+  }
   std::vector<core::ImuSample> imu_samples = imu.samples;
   for (core::ImuSample& sample : imu_samples) sample.t_ns += config.start_time_ns;
 
@@ -302,7 +386,7 @@ SimulationSummary RunSimulation(const SimulationConfig& config,
   const DatasetWriter writer(out_dir, config.output.png_compression, config.output.depth);
   core::WriteFileAtomic(out_dir / "scenario.yaml", core::ConfigToYaml(config));
   for (int camera = 0; camera < 2; ++camera) {
-    writer.WriteCameraCalibration(camera, config.sensors.Camera(camera));
+    writer.WriteCameraCalibration(camera, config.WrittenCamera(camera));
   }
   writer.WriteImu(imu_options.calibration, imu_samples);
   writer.WriteGroundTruth(ground_truth);

@@ -9,36 +9,12 @@
 #include "core/error.h"
 #include "core/lie.h"
 #include "core/time.h"
+#include "sim/uniform_bspline.h"
 
 namespace perch::sim {
 namespace {
 
-constexpr int kOrder = 6;  // control points per segment of a quintic spline
 constexpr double kPi = 3.14159265358979323846;
-
-// Uniform quintic B-spline basis: row k holds the coefficients of u^k for the six control
-// points c[j-5] .. c[j] of segment j, times 120 (Qin, "General matrix representations for
-// B-splines", 2000).
-constexpr double kBasis[kOrder][kOrder] = {{1, 26, 66, 26, 1, 0},     //
-                                           {-5, -50, 0, 50, 5, 0},    //
-                                           {10, 20, -60, 20, 10, 0},  //
-                                           {-10, 20, 0, -20, 10, 0},  //
-                                           {5, -20, 30, -20, 5, 0},   //
-                                           {-1, 5, -10, 10, -5, 1}};
-
-// Weights of the six control points for the `derivative`-th time derivative at u.
-std::array<double, kOrder> BasisWeights(double u, int derivative, double knot_spacing_s) {
-  std::array<double, kOrder> weights{};
-  for (int k = derivative; k < kOrder; ++k) {
-    double factor = 1.0;  // d^n/du^n u^k = k! / (k - n)! u^(k - n)
-    for (int m = 0; m < derivative; ++m) factor *= k - m;
-    const double term = factor * std::pow(u, k - derivative);
-    for (int i = 0; i < kOrder; ++i) weights[i] += kBasis[k][i] * term;
-  }
-  const double scale = 1.0 / (120.0 * std::pow(knot_spacing_s, derivative));
-  for (double& w : weights) w *= scale;
-  return weights;
-}
 
 // Forward-mode dual number; Dual<Dual<double>> carries a value with its first and second
 // derivative along one direction (time).
@@ -189,7 +165,7 @@ void FlightTrajectory::Segment(double t_s, int* first, double* u) const {
   const double s = (t_s - origin_s_) / knot_spacing_s_;
   const double j = std::floor(s);
   *u = s - j;
-  *first = static_cast<int>(j) - (kOrder - 1);
+  *first = static_cast<int>(j) - (kQuinticOrder - 1);
 }
 
 FlightTrajectory::State FlightTrajectory::At(int64_t t_ns) const {
@@ -200,10 +176,10 @@ FlightTrajectory::State FlightTrajectory::At(int64_t t_ns) const {
   std::array<Eigen::Vector3d, 5> p;  // position and its derivatives up to snap
   std::array<double, 3> yaw;         // yaw and its first two derivatives
   for (int n = 0; n < 5; ++n) {
-    const auto weights = BasisWeights(u, n, knot_spacing_s_);
+    const auto weights = QuinticBasisWeights(u, n, knot_spacing_s_);
     p[n].setZero();
     if (n < 3) yaw[n] = 0.0;
-    for (int i = 0; i < kOrder; ++i) {
+    for (int i = 0; i < kQuinticOrder; ++i) {
       const int index = std::clamp(first + i, 0, last_index);
       p[n] += weights[i] * position_control_[index];
       if (n < 3) yaw[n] += weights[i] * yaw_control_[index];
@@ -412,11 +388,14 @@ void CheckTilt(const FlightTrajectory& trajectory) {
 }  // namespace
 
 FlightTrajectory PlanFlight(const FlightConfig& config) {
+  // The plan includes the part an in-flight start skips; its keys are shifted below so that
+  // the recording's t = 0 lies start_offset_s into it.
+  const double plan_s = config.start_offset_s + config.duration_s;
   const double climb_s = std::abs(config.altitude - config.start_altitude) / config.vertical_speed;
   const double descent_s =
       std::abs(config.altitude - config.descent_altitude) / config.vertical_speed;
   const double budget_s =
-      config.duration_s - config.initial_hover_s - climb_s - descent_s - config.final_hover_s;
+      plan_s - config.initial_hover_s - climb_s - descent_s - config.final_hover_s;
 
   // Generous path length: the pattern cannot use more than speed * budget.
   const double path_length = config.speed * std::max(budget_s, 0.0) + 1.0;
@@ -433,10 +412,12 @@ FlightTrajectory PlanFlight(const FlightConfig& config) {
           : start;
   const double first_transit_s = HorizontalDistance(start, target) / config.speed;
   if (budget_s <= first_transit_s) {
+    const std::string planned = config.start_offset_s > 0.0
+                                    ? "flight.start_offset_s + duration_s = " + Fixed(plan_s)
+                                    : "flight.duration_s = " + Fixed(config.duration_s);
     throw core::DegenerateInputError(
-        "flight.duration_s = " + Fixed(config.duration_s) +
-        " s leaves no time for the survey: hovers, climb, descent and transit take " +
-        Fixed(config.duration_s - budget_s + first_transit_s) + " s");
+        planned + " s leaves no time for the survey: hovers, climb, descent and transit take " +
+        Fixed(plan_s - budget_s + first_transit_s) + " s");
   }
 
   PlanBuilder plan(start);
@@ -448,8 +429,8 @@ FlightTrajectory PlanFlight(const FlightConfig& config) {
   const Eigen::Vector3d over_target = plan.p();
   plan.FlyTo(Eigen::Vector3d(over_target.x(), over_target.y(), config.descent_altitude),
              config.vertical_speed);
-  // Rounding in the pattern cut lands here, so the plan ends exactly at duration_s.
-  plan.Hover(config.duration_s - plan.t_s());
+  // Rounding in the pattern cut lands here, so the plan ends exactly at plan_s.
+  plan.Hover(plan_s - plan.t_s());
 
   std::vector<PositionKey> position_keys = {{0.0, start}};
   for (const Leg& leg : plan.legs()) position_keys.push_back({leg.t1_s, leg.p1});
@@ -457,8 +438,9 @@ FlightTrajectory PlanFlight(const FlightConfig& config) {
   std::vector<YawKey> yaw_keys =
       config.yaw_mode == YawMode::kFixed
           ? std::vector<YawKey>{{0.0, fixed_yaw}}
-          : AlongTrackYaw(plan.legs(), config.max_yaw_rate_deg_s * kPi / 180.0, fixed_yaw,
-                          config.duration_s);
+          : AlongTrackYaw(plan.legs(), config.max_yaw_rate_deg_s * kPi / 180.0, fixed_yaw, plan_s);
+  for (PositionKey& key : position_keys) key.t_s -= config.start_offset_s;
+  for (YawKey& key : yaw_keys) key.t_s -= config.start_offset_s;
   FlightTrajectory trajectory(std::move(position_keys), std::move(yaw_keys), config.knot_spacing_s,
                               config.duration_s);
   CheckTilt(trajectory);

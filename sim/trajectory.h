@@ -80,7 +80,8 @@ class FlightTrajectory {
 };
 
 // The flight plan of `config` (hover, climb, survey pattern, transit, descent, hover) as a
-// trajectory. Throws DegenerateInputError when the fixed parts of the plan do not fit in
+// trajectory, from start_offset_s into the plan on (see FlightConfig). Throws
+// DegenerateInputError when the fixed parts of the plan do not fit in start_offset_s +
 // duration_s or the result would tilt more than kMaxTiltDeg.
 FlightTrajectory PlanFlight(const FlightConfig& config);
 

@@ -4,6 +4,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -14,14 +15,19 @@
 #include "core/config.h"
 #include "core/error.h"
 #include "core/euroc_dataset.h"
+#include "core/lie.h"
 #include "core/sensor_yaml.h"
 #include "core/time.h"
 #include "core/trajectory_io.h"
+#include "sim/imu_residual.h"
+#include "sim/imu_simulator.h"
 #include "sim/trajectory.h"
 #include "tests/support/test_data.h"
 
 namespace perch::sim {
 namespace {
+
+constexpr double kPi = 3.14159265358979323846;
 
 // A 1.5 s flight over a 16 x 16 m scene with small images, so a run takes well under 1 s.
 SimulationConfig TinyConfig() {
@@ -222,8 +228,13 @@ TEST(SimulationTest, DepthIsTheDisparityOfTheGround) {
 }
 
 TEST(SimulationTest, PresetsLoadAndPlanTheirDurations) {
-  for (const auto& [name, duration_s] : std::vector<std::pair<std::string, double>>{
-           {"short", 12.0}, {"survey", 90.0}, {"long", 300.0}}) {
+  for (const auto& [name, duration_s] :
+       std::vector<std::pair<std::string, double>>{{"short", 12.0},
+                                                   {"survey", 90.0},
+                                                   {"long", 300.0},
+                                                   {"realistic", 40.0},
+                                                   {"inflight", 40.0},
+                                                   {"takeoff", 40.0}}) {
     const auto config = core::LoadConfigFile<SimulationConfig>(test::SourceDir() / "configs" /
                                                                "sim" / (name + ".yaml"));
     EXPECT_DOUBLE_EQ(config.flight.duration_s, duration_s) << name;
@@ -233,6 +244,31 @@ TEST(SimulationTest, PresetsLoadAndPlanTheirDurations) {
   EXPECT_EQ(core::ConfigToYaml(core::LoadConfigFile<SimulationConfig>(
                 test::SourceDir() / "configs" / "sim" / "survey.yaml")),
             core::ConfigToYaml(SimulationConfig{}));
+}
+
+TEST(SimulationTest, RealismKeysAreValidatedWithKeyAndValue) {
+  const auto error = [](const std::string& yaml) {
+    SimulationConfig config;
+    try {
+      core::ApplyConfigYaml(yaml, "sim.yaml", &config);
+    } catch (const core::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error("sensors:\n  vibration:\n    accel_amplitudes: [1, 2]\n"),
+            "sim.yaml:3:23: sensors.vibration.accel_amplitudes: must hold x y z per harmonic, a "
+            "multiple of 3 numbers (got 2)");
+  EXPECT_EQ(error("sensors:\n  motion_blur_max_samples: 4\n"),
+            "sim.yaml:2:28: sensors.motion_blur_max_samples: must be an odd number, at least 1 "
+            "(got 4)");
+  EXPECT_EQ(error("sensors:\n  exposure_time_s: 0.06\n"),
+            "sim.yaml:2:20: sensors.exposure_time_s: must be shorter than the camera period, 0.05 "
+            "s (got 0.06)");
+  EXPECT_EQ(error("flight:\n  start_offset_s: -1\n"),
+            "sim.yaml:2:19: flight.start_offset_s: must be at least 0 (got -1)");
+  EXPECT_EQ(error("faults:\n  calibration_rotation_error_deg: [1, 2]\n"),
+            "sim.yaml:2:35: faults.calibration_rotation_error_deg: must have 3 numbers (got 2)");
 }
 
 TEST(SimulationTest, RefusesAFlightOffTheTerrainBeforeWritingAnything) {
@@ -249,6 +285,157 @@ TEST(SimulationTest, RefusesAFlightOffTheTerrainBeforeWritingAnything) {
     EXPECT_NE(std::string(e.what()).find("outside the terrain"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(std::filesystem::exists(dir));
+}
+
+std::vector<core::ImuSample> ReadImu(const std::filesystem::path& dir) {
+  core::ImuCsvReader reader(dir / "mav0/imu0/data.csv");
+  std::vector<core::ImuSample> samples;
+  core::ImuSample sample;
+  while (reader.Next(&sample)) samples.push_back(sample);
+  return samples;
+}
+
+TEST(SimulationTest, VibrationAndResidualAddOntoTheReadingsOnly) {
+  SimulationConfig config = TinyConfig();
+  config.output.images = false;
+  const std::filesystem::path root = test::MakeTempDir();
+  RunSimulation(config, root / "plain");
+  // A residual of 7 samples, replayed from its sample 3 (0.015 s at 200 Hz), cycling.
+  Random random(1);
+  std::vector<core::ImuSample> residual(7);
+  for (size_t k = 0; k < residual.size(); ++k) {
+    residual[k].t_ns = static_cast<int64_t>(k) * 5'000'000;
+    residual[k].gyro = 0.01 * random.Gaussian3();
+    residual[k].accel = 0.5 * random.Gaussian3();
+  }
+  WriteImuResidual(root / "residual.csv", residual);
+  SimulationConfig replayed = config;
+  replayed.sensors.imu_residual_file = (root / "residual.csv").string();
+  replayed.sensors.imu_residual_start_s = 0.015;
+  RunSimulation(replayed, root / "replayed");
+  SimulationConfig vibrating = config;
+  vibrating.sensors.vibration.accel_amplitudes = {1.0, 0.5, 0.8};
+  vibrating.sensors.vibration.gyro_amplitudes = {0.01, 0.05, 0.01};
+  RunSimulation(vibrating, root / "vibrating");
+
+  const std::vector<core::ImuSample> plain = ReadImu(root / "plain");
+  const std::vector<core::ImuSample> with_residual = ReadImu(root / "replayed");
+  const std::vector<core::ImuSample> with_vibration = ReadImu(root / "vibrating");
+  ASSERT_EQ(with_residual.size(), plain.size());
+  ASSERT_EQ(with_vibration.size(), plain.size());
+  double vibration_sq = 0.0;
+  for (size_t k = 0; k < plain.size(); ++k) {
+    const core::ImuSample& r = residual[(3 + k) % residual.size()];
+    EXPECT_NEAR((with_residual[k].gyro - plain[k].gyro - r.gyro).norm(), 0.0, 1e-12) << k;
+    EXPECT_NEAR((with_residual[k].accel - plain[k].accel - r.accel).norm(), 0.0, 1e-12) << k;
+    vibration_sq += (with_vibration[k].accel - plain[k].accel).x() *
+                    (with_vibration[k].accel - plain[k].accel).x();
+  }
+  EXPECT_NEAR(std::sqrt(vibration_sq / plain.size()), 1.0 / std::sqrt(2.0), 0.1);
+  // The noise streams, the ground truth and its biases do not change.
+  for (const char* dir : {"replayed", "vibrating"}) {
+    EXPECT_EQ(ReadFile(root / dir / "mav0/state_groundtruth_estimate0/data.csv"),
+              ReadFile(root / "plain/mav0/state_groundtruth_estimate0/data.csv"))
+        << dir;
+  }
+}
+
+TEST(SimulationTest, MissingResidualFileStopsBeforeWritingAnything) {
+  SimulationConfig config = TinyConfig();
+  const std::filesystem::path root = test::MakeTempDir();
+  config.sensors.imu_residual_file = (root / "missing.csv").string();
+  try {
+    RunSimulation(config, root / "out");
+    FAIL() << "expected InputError";
+  } catch (const core::InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "sensors.imu_residual_file: " + (root / "missing.csv").string() +
+                  ": no such file or folder (an IMU residual CSV or an EuRoC dataset) (relative "
+                  "paths start at the working directory)");
+  }
+  EXPECT_FALSE(std::filesystem::exists(root / "out"));
+}
+
+TEST(SimulationTest, CalibrationErrorsChangeOnlyTheWrittenCalibration) {
+  SimulationConfig config = TinyConfig();
+  const std::filesystem::path root = test::MakeTempDir();
+  RunSimulation(config, root / "true");
+  FaultConfig& faults = config.faults;
+  faults.calibration_focal_error_px = 1.5;
+  faults.calibration_principal_point_error_px = {0.5, -0.25};
+  faults.calibration_distortion_error = {0.01, 0.0, 0.0, 0.0};
+  faults.calibration_rotation_error_deg = {0.0, 0.0, 0.5};
+  faults.calibration_translation_error_m = {0.01, 0.0, -0.02};
+  faults.calibration_baseline_error_m = 0.002;
+  faults.calibration_stereo_rotation_error_deg = {0.1, 0.0, 0.0};
+  RunSimulation(config, root / "miscalibrated");
+
+  const auto truth = ReadTree(root / "true");
+  const auto written = ReadTree(root / "miscalibrated");
+  for (const auto& [file, bytes] : truth) {
+    if (file.find("sensor.yaml") != std::string::npos || file == "scenario.yaml") continue;
+    EXPECT_TRUE(written.at(file) == bytes) << file;  // images rendered with the true calibration
+  }
+  const core::StereoRigCalibration true_rig = core::EurocDataset(root / "true").calibration();
+  const core::StereoRigCalibration rig = core::EurocDataset(root / "miscalibrated").calibration();
+  EXPECT_DOUBLE_EQ(rig.left.fx, true_rig.left.fx + 1.5);
+  EXPECT_DOUBLE_EQ(rig.right.fy, true_rig.right.fy + 1.5);
+  EXPECT_DOUBLE_EQ(rig.left.cy, true_rig.left.cy - 0.25);
+  ASSERT_EQ(rig.left.distortion.size(), 4u);
+  EXPECT_DOUBLE_EQ(rig.left.distortion[0], 0.01);
+  const core::SE3d left_error = true_rig.left.T_body_cam.inverse() * rig.left.T_body_cam;
+  EXPECT_NEAR(core::AngleBetween(left_error.quaternion(), Eigen::Quaterniond::Identity()),
+              0.5 * kPi / 180.0, 1e-12);
+  EXPECT_NEAR((rig.left.T_body_cam.translation() - true_rig.left.T_body_cam.translation() -
+               Eigen::Vector3d(0.01, 0.0, -0.02))
+                  .norm(),
+              0.0, 1e-12);
+  const core::SE3d stereo = rig.left.T_body_cam.inverse() * rig.right.T_body_cam;
+  EXPECT_NEAR(stereo.translation().x(), 0.112, 1e-12);
+  EXPECT_NEAR(core::AngleBetween(stereo.quaternion(), Eigen::Quaterniond::Identity()),
+              0.1 * kPi / 180.0, 1e-12);
+}
+
+TEST(SimulationTest, MotionBlurChangesTheImagesOnly) {
+  SimulationConfig config = TinyConfig();
+  config.flight.duration_s = 3.0;
+  config.flight.initial_hover_s = 1.0;  // longer than the spline's reach: at rest at t = 0
+  const std::filesystem::path root = test::MakeTempDir();
+  RunSimulation(config, root / "sharp");
+  config.sensors.exposure_time_s = 0.04;  // 1.5 m/s at 4 m, f = 100 px: 1.5 px
+  RunSimulation(config, root / "blurred");
+  const auto sharp = ReadTree(root / "sharp");
+  const auto blurred = ReadTree(root / "blurred");
+  EXPECT_TRUE(blurred.at("mav0/imu0/data.csv") == sharp.at("mav0/imu0/data.csv"));
+  // At rest: one render, the same image. Mid-lane: blurred, in both cameras.
+  const std::string rest = "1000000000000000000.png", moving = "1000000001500000000.png";
+  EXPECT_TRUE(blurred.at("mav0/cam0/data/" + rest) == sharp.at("mav0/cam0/data/" + rest));
+  EXPECT_FALSE(blurred.at("mav0/cam0/data/" + moving) == sharp.at("mav0/cam0/data/" + moving));
+  EXPECT_FALSE(blurred.at("mav0/cam1/data/" + moving) == sharp.at("mav0/cam1/data/" + moving));
+}
+
+TEST(SimulationTest, TakeOffStartsBelowTheClearanceButCruisesAboveIt) {
+  SimulationConfig config = TinyConfig();
+  config.output.images = false;
+  config.scene.terrain.relief_m = 0.0;
+  config.scene.terrain.micro_relief_m = 0.0;  // level ground at z = 0 around the start
+  FlightConfig& flight = config.flight;
+  flight.start = {0.0, 0.0};
+  flight.duration_s = 5.0;
+  flight.start_altitude = 0.15;
+  flight.altitude = flight.descent_altitude = 2.0;
+  flight.vertical_speed = 2.0;
+  const std::filesystem::path root = test::MakeTempDir();
+  EXPECT_EQ(RunSimulation(config, root / "takeoff").ground_truth_rows, 1001u);
+  // Cruising low is refused.
+  flight.altitude = flight.descent_altitude = 0.15;
+  try {
+    RunSimulation(config, root / "low");
+    FAIL() << "expected DegenerateInputError";
+  } catch (const core::DegenerateInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("less than 0.30 m above the ground"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

@@ -155,11 +155,49 @@ TEST(PlanFlightTest, SpiralStaysInItsAnnulus) {
   EXPECT_GT(largest_radius, config.spiral.max_radius - 1.0);  // 120 s reach the outer turn
 }
 
+TEST(PlanFlightTest, InFlightStartRecordsTheLaterPartOfThePlan) {
+  FlightConfig config = SurveyConfig();
+  config.start_altitude = config.altitude;
+  config.initial_hover_s = 0.0;
+  config.start = {-20.0, -4.0};  // the start of the first lane
+  FlightConfig whole = config;
+  whole.duration_s = 65.0;
+  config.start_offset_s = 5.0;  // a multiple of the knot spacing: the same spline control points
+  const FlightTrajectory recorded = PlanFlight(config);
+  const FlightTrajectory planned = PlanFlight(whole);
+  EXPECT_EQ(recorded.duration_ns(), Ns(60.0));
+  for (double t_s = 0.0; t_s <= 60.0; t_s += 0.7) {
+    const auto a = recorded.At(Ns(t_s));
+    const auto b = planned.At(Ns(t_s + 5.0));
+    EXPECT_NEAR((a.p_world - b.p_world).norm(), 0.0, 1e-9) << t_s;
+    EXPECT_NEAR((a.R_world_body - b.R_world_body).norm(), 0.0, 1e-9) << t_s;
+    EXPECT_NEAR((a.omega_body - b.omega_body).norm(), 0.0, 1e-9) << t_s;
+  }
+  // Already at speed along the lane at t = 0, 12.5 m into it; the end stays the plan's end.
+  const auto start = recorded.At(0);
+  EXPECT_NEAR((start.v_world - Eigen::Vector3d(config.speed, 0, 0)).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((start.p_world - Eigen::Vector3d(-7.5, -4.0, 5.0)).norm(), 0.0, 1e-9);
+  EXPECT_NEAR(start.a_world.norm(), 0.0, 1e-9);
+  const auto end = recorded.At(recorded.duration_ns());
+  EXPECT_NEAR(end.p_world.z(), config.descent_altitude, 1e-6);
+  EXPECT_NEAR(end.v_world.norm(), 0.0, 1e-6);
+}
+
 TEST(PlanFlightTest, RejectsPlansThatDoNotFitOrTiltTooMuch) {
   FlightConfig config = SurveyConfig();
   config.altitude = 10.0;
   config.duration_s = 12.0;  // hovers 5 s + climb 9 s
   EXPECT_THROW(PlanFlight(config), core::DegenerateInputError);
+  config.duration_s = 9.0;
+  config.start_offset_s = 5.0;
+  try {
+    PlanFlight(config);
+    FAIL() << "expected DegenerateInputError";
+  } catch (const core::DegenerateInputError& e) {
+    EXPECT_STREQ(e.what(),
+                 "flight.start_offset_s + duration_s = 14.0 s leaves no time for the survey: "
+                 "hovers, climb, descent and transit take 21.0 s");
+  }
 
   config = SurveyConfig();
   config.speed = 12.0;
