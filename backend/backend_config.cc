@@ -29,6 +29,7 @@ void SolverConfig::Validate() const {
   RequireAtLeast("max_iterations", max_iterations, 1);
   RequireAtLeast("num_threads", num_threads, 1);
   RequirePositive("function_tolerance", function_tolerance);
+  RequirePositive("initial_trust_region_radius", initial_trust_region_radius);
 }
 
 void VisualFactorConfig::Validate() const {
@@ -78,6 +79,7 @@ void StaticInitConfig::Validate() const {
   RequirePositive("max_accel_std_m_s2", max_accel_std_m_s2);
   RequirePositive("max_gyro_std_rad_s", max_gyro_std_rad_s);
   RequirePositive("max_gravity_error_m_s2", max_gravity_error_m_s2);
+  RequirePositive("max_visual_motion_m", max_visual_motion_m);
 }
 
 void AlignmentConfig::Validate() const {

@@ -35,6 +35,14 @@ struct SolverConfig {
   // third of the update time on the default survey (4 instead of 5 iterations) and the
   // keyframe ATE moved from 2.10 to 2.00 cm (vio) and 1.76 to 1.73 cm (vo).
   double function_tolerance = 1e-4;
+  // Levenberg-Marquardt's first trust-region radius (the regularizer is diag(J^T J) /
+  // radius). Ceres' default 1e4 damps each state by 1e-4 of its own curvature, which
+  // freezes the directions along which stiff links between keyframes (biases of a good IMU,
+  // whose random walk allows little change, and its preintegrated deltas) move together:
+  // their diagonal is huge, their curvature along the common motion small. With 8
+  // iterations the window then never converged on a good IMU (docs/vio.md has the numbers).
+  // 1e12 starts close to Gauss-Newton; a step that fails still shrinks the radius.
+  double initial_trust_region_radius = 1e12;
   // One thread regardless of num_threads, so equal inputs give bit-identical estimates.
   bool deterministic = true;
 
@@ -49,6 +57,7 @@ struct SolverConfig {
     v("max_iterations", max_iterations);
     v("num_threads", num_threads);
     v("function_tolerance", function_tolerance);
+    v("initial_trust_region_radius", initial_trust_region_radius);
     v("deterministic", deterministic);
   }
   void Validate() const;
@@ -211,6 +220,9 @@ struct StaticInitConfig {
   // The mean specific force must be within this of gravity (else the IMU is not at rest
   // or its scale is wrong).
   double max_gravity_error_m_s2 = 0.5;
+  // The visual frontend's frames over the window must stay within this of the first (a
+  // vehicle at constant velocity reads gravity on the accelerometer too).
+  double max_visual_motion_m = 0.02;
 
   template <class V>
   void Visit(V& v) {
@@ -218,6 +230,7 @@ struct StaticInitConfig {
     v("max_accel_std_m_s2", max_accel_std_m_s2);
     v("max_gyro_std_rad_s", max_gyro_std_rad_s);
     v("max_gravity_error_m_s2", max_gravity_error_m_s2);
+    v("max_visual_motion_m", max_visual_motion_m);
   }
   void Validate() const;
 };

@@ -1,6 +1,7 @@
 #include "backend/initialization.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -293,6 +294,103 @@ VisualInertialAlignment AlignVisualInertial(
   }
   result.ok = true;
   return result;
+}
+
+namespace {
+
+// Largest distance of a frame from the first, the visual motion of a still vehicle being
+// the frontend's jitter.
+double VisualMotion(const std::vector<AlignmentFrame>& frames) {
+  double motion = 0.0;
+  for (const AlignmentFrame& frame : frames) {
+    motion = std::max(
+        motion,
+        (frame.T_visual_body.translation() - frames.front().T_visual_body.translation()).norm());
+  }
+  return motion;
+}
+
+// The static start over `frames`, which span at least the window and stand still.
+InertialStart StaticStart(const std::vector<AlignmentFrame>& keyframes,
+                          const std::vector<AlignmentFrame>& frames,
+                          const std::vector<core::ImuSample>& imu,
+                          const core::ImuCalibration& calibration, const StaticInitConfig& config,
+                          double gravity_m_s2) {
+  InertialStart start;
+  std::vector<core::ImuSample> samples;
+  for (const core::ImuSample& sample : imu) {
+    if (sample.t_ns >= frames.front().t_ns && sample.t_ns <= frames.back().t_ns) {
+      samples.push_back(sample);
+    }
+  }
+  const StaticInitialization still = InitializeStatic(samples, calibration, config, gravity_m_s2);
+  if (!still.ok) {
+    start.reason = "frames still but IMU not: " + still.reason;
+    return start;
+  }
+  // "Up" seen by the still IMU, in the visual frame of the last frame.
+  const Eigen::Vector3d up_body =
+      still.state.T_world_body().quaternion().conjugate() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d up_visual = frames.back().T_visual_body.quaternion() * up_body;
+  start.q_world_visual = Eigen::Quaterniond::FromTwoVectors(up_visual, Eigen::Vector3d::UnitZ());
+  for (const AlignmentFrame& keyframe : keyframes) {
+    KeyframeState state;
+    state.t_ns = keyframe.t_ns;
+    state.SetPose(core::SE3d(start.q_world_visual, Eigen::Vector3d::Zero()) *
+                  keyframe.T_visual_body);
+    state.SetGyroBias(still.state.gyro_bias_vector());
+    start.states.push_back(state);
+  }
+  start.mode = "static";
+  start.ok = true;
+  return start;
+}
+
+}  // namespace
+
+InertialStart InitializeInertial(const std::vector<AlignmentFrame>& keyframes,
+                                 const std::vector<AlignmentFrame>& frames,
+                                 const std::vector<core::ImuSample>& imu,
+                                 const core::ImuCalibration& calibration,
+                                 const InitializationConfig& config,
+                                 const factors::ImuPreintegrationConfig& preintegration) {
+  InertialStart start;
+  if (keyframes.empty() || frames.empty()) {
+    start.reason = "no keyframes yet";
+    return start;
+  }
+  const StaticInitConfig& still = config.static_start;
+  const double span_s = core::NsToSeconds(frames.back().t_ns - frames.front().t_ns);
+  const double motion_m = VisualMotion(frames);
+  if (motion_m <= still.max_visual_motion_m) {
+    if (span_s < still.window_s) {
+      start.reason = "still for " + Fixed(span_s, 2) + " of static_start.window_s " +
+                     Fixed(still.window_s, 2) + " s";
+      return start;
+    }
+    return StaticStart(keyframes, frames, imu, calibration, still, preintegration.gravity_m_s2);
+  }
+  const int needed = config.moving_start.min_keyframes;
+  if (static_cast<int>(keyframes.size()) < needed) {
+    start.reason = "moving (" + Fixed(motion_m, 3) + " m): need " + std::to_string(needed) +
+                   " keyframes, have " + std::to_string(keyframes.size());
+    return start;
+  }
+  std::vector<core::ImuSegment> segments;
+  for (size_t k = 0; k + 1 < keyframes.size(); ++k) {
+    segments.push_back(core::CutImuSegment(imu, keyframes[k].t_ns, keyframes[k + 1].t_ns));
+  }
+  const VisualInertialAlignment aligned =
+      AlignVisualInertial(keyframes, segments, calibration, config.moving_start, preintegration);
+  if (!aligned.ok) {
+    start.reason = aligned.reason;
+    return start;
+  }
+  start.mode = "moving";
+  start.q_world_visual = aligned.q_world_visual;
+  start.states = aligned.states;
+  start.ok = true;
+  return start;
 }
 
 }  // namespace perch::backend

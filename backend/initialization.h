@@ -38,6 +38,7 @@
 #include "core/imu_segment.h"
 #include "core/se3.h"
 #include "core/sensor_types.h"
+#include "factors/imu_preintegration.h"
 
 namespace perch::backend {
 
@@ -77,5 +78,32 @@ VisualInertialAlignment AlignVisualInertial(const std::vector<AlignmentFrame>& f
                                             const core::ImuCalibration& imu,
                                             const AlignmentConfig& config,
                                             const factors::ImuPreintegrationConfig& preintegration);
+
+// Visual-inertial initialization from what the data shows (the start of `perch run`): the
+// first keyframes, tracked visual-only in an arbitrary visual frame, and the IMU.
+//   static: the frames since the oldest keyframe span at least static_start.window_s and
+//     move less than static_start.max_visual_motion_m, and the IMU over the same span passes
+//     InitializeStatic: v = 0, b_g the mean gyro, gravity from the mean accelerometer;
+//   moving: otherwise, with at least moving_start.min_keyframes keyframes,
+//     AlignVisualInertial (velocities, gravity, gyro bias).
+// A vehicle at constant velocity reads gravity on its accelerometer, so the IMU alone
+// would call it static; the visual motion tells the two apart.
+struct InertialStart {
+  bool ok = false;
+  std::string mode;    // "static" or "moving" when ok
+  std::string reason;  // why not (yet), when !ok
+  Eigen::Quaterniond q_world_visual = Eigen::Quaterniond::Identity();  // tilt only, no yaw
+  std::vector<KeyframeState> states;  // one per keyframe, world frame
+};
+
+// `keyframes` and `frames` (every frame since the first keyframe) in time order, poses in
+// the visual frame; `imu` in time order, covering them. Throws core::DegenerateInputError
+// when the IMU does not cover the keyframes or cannot be preintegrated.
+InertialStart InitializeInertial(const std::vector<AlignmentFrame>& keyframes,
+                                 const std::vector<AlignmentFrame>& frames,
+                                 const std::vector<core::ImuSample>& imu,
+                                 const core::ImuCalibration& calibration,
+                                 const InitializationConfig& config,
+                                 const factors::ImuPreintegrationConfig& preintegration);
 
 }  // namespace perch::backend

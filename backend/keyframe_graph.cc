@@ -493,7 +493,8 @@ void KeyframeGraph::RemoveNewestKeyframe() {
 std::string KeyframeGraph::SolveAndCheck(const SolverConfig& solver, SolveSummary* summary) {
   *summary = solver.type == SolverType::kWindowSchur
                  ? SolveWindow(&graph_.problem(), LandmarkBlocks(),
-                               {solver.max_iterations, solver.function_tolerance})
+                               {solver.max_iterations, solver.function_tolerance,
+                                solver.initial_trust_region_radius})
                  : SolveWithCeres(solver);
   if (!summary->usable) {
     ++counters_.failed_solves;
@@ -508,6 +509,7 @@ SolveSummary KeyframeGraph::SolveWithCeres(const SolverConfig& solver) {
   options.max_num_iterations = solver.max_iterations;
   options.num_threads = solver.EffectiveThreads();
   options.function_tolerance = solver.function_tolerance;
+  options.initial_trust_region_radius = solver.initial_trust_region_radius;
   options.logging_type = ceres::SILENT;
   // Levenberg-Marquardt's diag(J^T J) regularizer already makes its steps invariant to
   // column scaling, and Cholesky's accuracy hardly depends on it (van der Sluis), so

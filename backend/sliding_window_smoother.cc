@@ -15,10 +15,13 @@ SlidingWindowSmoother::SlidingWindowSmoother(const BackendConfig& config,
                                              const core::StereoRigCalibration& rig)
     : config_(config), graph_(config, rig) {}
 
-UpdateReport SlidingWindowSmoother::AddKeyframe(const KeyframeInput& input) {
+UpdateReport SlidingWindowSmoother::AddKeyframe(const KeyframeInput& input,
+                                                const std::optional<KeyframeState>& initial) {
   UpdateReport report;
   const bool first = graph_.NumKeyframes() == 0;
-  const std::string not_added = graph_.AddKeyframe(input, first ? initial_state_ : std::nullopt);
+  const std::string not_added = graph_.AddKeyframe(input, initial ? initial
+                                                          : first ? initial_state_
+                                                                  : std::nullopt);
   if (!not_added.empty()) {
     ++graph_.counters().keyframes_rejected;
     report.rejection_reason = not_added;

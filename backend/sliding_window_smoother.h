@@ -52,7 +52,10 @@ class SlidingWindowSmoother {
   // (or identity) at rest with zero biases.
   void SetInitialState(const KeyframeState& state) { initial_state_ = state; }
 
-  UpdateReport AddKeyframe(const KeyframeInput& input);
+  // `initial` overrides the keyframe's initial value (its t_ns is ignored), e.g. the
+  // states of an initialization.
+  UpdateReport AddKeyframe(const KeyframeInput& input,
+                           const std::optional<KeyframeState>& initial = std::nullopt);
 
   std::vector<KeyframeState> WindowKeyframes() const { return graph_.Keyframes(); }
   // The newest keyframe; the window must not be empty.

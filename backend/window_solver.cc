@@ -31,7 +31,6 @@ using Coupling = Eigen::Matrix<double, kMaxCoupledTangent, 3>;
 constexpr int kMaxLazyProductColumns = 12;
 
 // Ceres' defaults (Solver::Options) for the trust region and the stopping rules.
-constexpr double kInitialRadius = 1e4;
 constexpr double kMinRadius = 1e-32;
 constexpr double kMaxRadius = 1e16;
 constexpr double kMinDiagonal = 1e-6;
@@ -577,7 +576,7 @@ SolveSummary SolveWindow(ceres::Problem* problem, const std::vector<double*>& la
     return summary;
   }
   summary.usable = true;
-  double radius = kInitialRadius;
+  double radius = options.initial_radius;
   double decrease_factor = 2.0;
   int steps_taken = 0;
   Eigen::VectorXd step;

@@ -13,9 +13,9 @@
 //
 // The iteration is Ceres' (TrustRegionMinimizer with the LevenbergMarquardt strategy, no
 // Jacobi scaling, which perch's window already used): regularizer diag(J^T J) / radius
-// clamped to [1e-6, 1e32], initial radius 1e4, a step is taken when the actual over the
-// model cost decrease exceeds 1e-3, then radius /= max(1/3, 1 - (2 rho - 1)^3), else
-// radius /= v, v *= 2. It stops at max_iterations (iterations counted with or without a
+// clamped to [1e-6, 1e32], a configurable initial radius (Ceres' default is 1e4), a step is taken
+// when the actual over the model cost decrease exceeds 1e-3, then radius /= max(1/3, 1 - (2 rho -
+// 1)^3), else radius /= v, v *= 2. It stops at max_iterations (iterations counted with or without a
 // taken step), when |cost change| <= function_tolerance * cost (the step is then not
 // taken, as in Ceres), at a step below 1e-8 (|x| + 1e-8), or when max |gradient| <= 1e-10.
 // Robust losses are applied as Ceres' Corrector does (Triggs et al.'s second-order
@@ -50,6 +50,7 @@ struct SolveSummary {
 struct WindowSolverOptions {
   int max_iterations = 8;
   double function_tolerance = 1e-4;
+  double initial_radius = 1e12;  // SolverConfig::initial_trust_region_radius
 };
 
 // Minimizes the problem in place; the state blocks hold the result (the last taken step),

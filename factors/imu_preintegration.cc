@@ -56,26 +56,19 @@ void RequireUsableNoise(const core::ImuCalibration& imu) {
   }
 }
 
-// Sigma^+ = A Sigma A^T for the block lower-triangular step matrix
-//   A = [E^T 0 0; G h I 0; G h^2/2 h I I]   on [dtheta, dv, dp],
-// done block-wise (a third of the flops of two dense 9x9 products).
-void PropagateCovariance(const Eigen::Matrix3d& E, const Eigen::Matrix3d& G, double h,
-                         Matrix9d* covariance) {
-  const Matrix9d& S = *covariance;
-  const Eigen::Matrix3d G_v = G * h;
-  const Eigen::Matrix3d G_p = G * (0.5 * h * h);
-  Matrix9d X;  // A Sigma
-  X.topRows<3>().noalias() = E.transpose() * S.topRows<3>();
-  X.middleRows<3>(3) = S.middleRows<3>(3);
-  X.middleRows<3>(3).noalias() += G_v * S.topRows<3>();
-  X.bottomRows<3>() = S.bottomRows<3>() + h * S.middleRows<3>(3);
-  X.bottomRows<3>().noalias() += G_p * S.topRows<3>();
-  Matrix9d& out = *covariance;  // (A Sigma) A^T
-  out.leftCols<3>().noalias() = X.leftCols<3>() * E;
-  out.middleCols<3>(3) = X.middleCols<3>(3);
-  out.middleCols<3>(3).noalias() += X.leftCols<3>() * G_v.transpose();
-  out.rightCols<3>() = X.rightCols<3>() + h * X.middleCols<3>(3);
-  out.rightCols<3>().noalias() += X.leftCols<3>() * G_p.transpose();
+// Sigma^+ = A Sigma A^T for one step of the error state [dtheta, dv, dp, beta_g, beta_a]
+// (header comment), with A = [E^T 0 0 B_r 0; G h I 0 B_vg B_va; G h^2/2 h I I B_pg B_pa;
+// 0 0 0 I 0; 0 0 0 0 I]. Only the first nine rows of A differ from the identity.
+void PropagateCovariance(const Eigen::Matrix<double, 9, 15>& A_top, Matrix15d* covariance) {
+  const Matrix15d& S = *covariance;
+  Eigen::Matrix<double, 9, 15> X;  // A_top Sigma
+  X.noalias() = A_top.lazyProduct(S);
+  Matrix15d out;
+  out.topLeftCorner<9, 9>().noalias() = X.lazyProduct(A_top.transpose());
+  out.topRightCorner<9, 6>() = X.rightCols<6>();
+  out.bottomLeftCorner<6, 9>() = X.rightCols<6>().transpose();
+  out.bottomRightCorner<6, 6>() = S.bottomRightCorner<6, 6>();
+  *covariance = out;
 }
 
 }  // namespace
@@ -116,6 +109,8 @@ void ImuPreintegration::Integrate(const Eigen::Vector3d& gyro_bias,
   const auto& samples = segment_.samples;
   const double gyro_var = imu_.gyro_noise_density * imu_.gyro_noise_density * imu_.rate_hz;
   const double accel_var = imu_.accel_noise_density * imu_.accel_noise_density * imu_.rate_hz;
+  const double gyro_walk_var = imu_.gyro_random_walk * imu_.gyro_random_walk;
+  const double accel_walk_var = imu_.accel_random_walk * imu_.accel_random_walk;
 
   PreintegratedImu out;
   out.dt_s = core::NsToSeconds(segment_.t1_ns - segment_.t0_ns);
@@ -140,12 +135,31 @@ void ImuPreintegration::Integrate(const Eigen::Vector3d& gyro_bias,
     const Eigen::Matrix3d M0 = dR * core::Hat(f0);
     const Eigen::Matrix3d M1 = dR_next * core::Hat(f1);
 
-    PropagateCovariance(E, -0.5 * (M0 + M1 * E.transpose()), h, &out.covariance);
+    // The error-state step (header comment): the bias deviations enter as the bias
+    // Jacobians' increments of this step do.
+    const Eigen::Matrix3d G = -0.5 * (M0 + M1 * E.transpose());
+    const Eigen::Matrix3d accel_by_bg = (0.5 * h) * M1 * Jr;  // d accel / d beta_g
+    const Eigen::Matrix3d accel_by_ba = -0.5 * (dR + dR_next);
+    Eigen::Matrix<double, 9, 15> A_top = Eigen::Matrix<double, 9, 15>::Zero();
+    A_top.block<3, 3>(0, 0) = E.transpose();
+    A_top.block<3, 3>(0, 9) = -Jr * h;
+    A_top.block<3, 3>(3, 0) = G * h;
+    A_top.block<3, 3>(3, 3).setIdentity();
+    A_top.block<3, 3>(3, 9) = accel_by_bg * h;
+    A_top.block<3, 3>(3, 12) = accel_by_ba * h;
+    A_top.block<3, 3>(6, 0) = G * (0.5 * h * h);
+    A_top.block<3, 3>(6, 3).diagonal().setConstant(h);
+    A_top.block<3, 3>(6, 6).setIdentity();
+    A_top.block<3, 3>(6, 9) = accel_by_bg * (0.5 * h * h);
+    A_top.block<3, 3>(6, 12) = accel_by_ba * (0.5 * h * h);
+    PropagateCovariance(A_top, &out.covariance);
     out.covariance.topLeftCorner<3, 3>().noalias() += (gyro_var * h * h) * Jr * Jr.transpose();
     out.covariance.block<3, 3>(3, 3).diagonal().array() += accel_var * h * h;
     out.covariance.block<3, 3>(3, 6).diagonal().array() += 0.5 * accel_var * h * h * h;
     out.covariance.block<3, 3>(6, 3).diagonal().array() += 0.5 * accel_var * h * h * h;
     out.covariance.block<3, 3>(6, 6).diagonal().array() += 0.25 * accel_var * h * h * h * h;
+    out.covariance.block<3, 3>(9, 9).diagonal().array() += gyro_walk_var * h;
+    out.covariance.block<3, 3>(12, 12).diagonal().array() += accel_walk_var * h;
 
     const Eigen::Matrix3d d_rot_d_bg_next = E.transpose() * out.d_rot_d_bg - Jr * h;
     const Eigen::Matrix3d d_accel_d_bg = -0.5 * (M0 * out.d_rot_d_bg + M1 * d_rot_d_bg_next);
@@ -196,15 +210,6 @@ BodyState ImuPreintegration::Predict(const BodyState& state_t0, const Eigen::Vec
   return state_t1;
 }
 
-Matrix15d ImuPreintegration::FactorCovariance() const {
-  const double dt = preintegrated_.dt_s;
-  Matrix15d covariance = Matrix15d::Zero();
-  covariance.topLeftCorner<9, 9>() = preintegrated_.covariance;
-  covariance.block<3, 3>(9, 9).diagonal().setConstant(imu_.gyro_random_walk *
-                                                      imu_.gyro_random_walk * dt);
-  covariance.block<3, 3>(12, 12).diagonal().setConstant(imu_.accel_random_walk *
-                                                        imu_.accel_random_walk * dt);
-  return covariance;
-}
+Matrix15d ImuPreintegration::FactorCovariance() const { return preintegrated_.covariance; }
 
 }  // namespace perch::factors

@@ -16,14 +16,20 @@
 // motion are O(step^2) instead of Euler's O(step); the segment's end samples sit exactly on
 // t0 and t1 (core/imu_segment.h).
 //
-// Covariance: 9x9 on [dtheta, dv, dp] (this order, the IMU factor's residual order), with
-// the rotation error on the right: true dR = dR_hat Exp(dtheta). Propagated per step with
-// the linearized midpoint recursion; each step of length h adds white noise of discrete
-// density sigma_d^2 = sigma_c^2 * rate_hz (sigma_d = sigma_c / sqrt(1 / rate_hz), from the
+// Covariance: 15x15 on the error state [dtheta, dv, dp, beta_g, beta_a] (this order, the
+// IMU factor's residual order), with the rotation error on the right: true
+// dR = dR_hat Exp(dtheta), and beta the change of the true biases since t0 (the bias
+// residual b_j - b_i). Propagated per step with the linearized midpoint recursion, the bias
+// changes entering as the bias Jacobians' increments of the step do (so the deltas and the
+// bias residual are correlated, as in VINS-Mono's and OpenVINS' propagation); each step of
+// length h adds white noise of discrete density sigma_d^2 = sigma_c^2 * rate_hz (from the
 // continuous-time densities of core::ImuCalibration): Jr h sigma_gd to dtheta, h sigma_ad to
 // dv and h^2 / 2 sigma_ad to dp (Forster eq. 62; the midpoint's tiny gyro-noise term in dv,
-// of order h^2 |f| sigma_gd, is left out). The bias random walk is not in this covariance:
-// the IMU factor adds it on its bias residual (FactorCovariance).
+// of order h^2 |f| sigma_gd, is left out), and the random walk sigma_w^2 h to beta.
+// Forster's factor instead treats the bias as constant within the segment and adds the
+// random walk to the bias residual alone: when the white noise is small against the random
+// walk (a good IMU), the deltas then claim a precision the drifting bias does not allow,
+// 400 sigma at 1e-6 m/s^2/sqrt(Hz) white noise with EuRoC's random walk (docs/vio.md).
 //
 // Bias correction (Forster eq. 44): to first order around the linearization point b_lin,
 //   dR(b_g) = dR Exp(d_rot_d_bg (b_g - b_g_lin)),
@@ -81,7 +87,7 @@ struct PreintegratedImu {
   Eigen::Matrix3d d_vel_d_ba = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d d_pos_d_bg = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d d_pos_d_ba = Eigen::Matrix3d::Zero();
-  Matrix9d covariance = Matrix9d::Zero();  // [dtheta, dv, dp]
+  Matrix15d covariance = Matrix15d::Zero();  // [dtheta, dv, dp, beta_g, beta_a]
   // Measured rates (bias not removed) at t0 and t1, for the lever arm of T_body_imu.
   Eigen::Vector3d gyro_start = Eigen::Vector3d::Zero();
   Eigen::Vector3d gyro_end = Eigen::Vector3d::Zero();
@@ -163,9 +169,8 @@ class ImuPreintegration {
   BodyState Predict(const BodyState& state_t0, const Eigen::Vector3d& gyro_bias,
                     const Eigen::Vector3d& accel_bias) const;
 
-  // Covariance of the IMU factor's residual [r_rot, r_v, r_p, r_bg, r_ba]: the 9x9
-  // preintegration covariance and the bias random walk over dt (gyro_random_walk^2 dt I,
-  // accel_random_walk^2 dt I), uncorrelated as in Forster's factor.
+  // Covariance of the IMU factor's residual [r_rot, r_v, r_p, r_bg, r_ba]: the propagated
+  // 15x15 covariance (header comment).
   Matrix15d FactorCovariance() const;
 
  private:

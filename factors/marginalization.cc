@@ -7,6 +7,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <algorithm>
+#include <cmath>
 #include <unordered_map>
 #include <unordered_set>
 #include <utility>
@@ -45,15 +46,40 @@ Eigen::VectorXd BlockMinus(const LinearizationPoint& block, const double* x,
   return value;
 }
 
-// Eigenpairs of a symmetric positive semidefinite matrix whose eigenvalues exceed
-// relative_threshold times the largest one.
+// The significant eigenpairs of a symmetric positive semidefinite H, found on its
+// Jacobi-scaled form Hs = D H D, D = diag(H)^-1/2 (D_ii = 0 where H_ii = 0): H = S^T diag(lambda) S
+// with S = V^T D^-1 over the eigenpairs (V, lambda) of Hs above relative_threshold times its
+// largest. Scaling first makes "significant" independent of units: a window's IMU bias
+// blocks carry information 1e8 or more times a position's when the random walk is small, and
+// a threshold relative to the largest eigenvalue of H itself then drops real information
+// about positions and velocities (and, in a pseudo-inverse, makes the prior overconfident).
+// The null directions of H map to null directions of Hs (H n = 0 <=> Hs D^-1 n = 0).
 struct Eigenpairs {
-  Eigen::VectorXd values;
-  Eigen::MatrixXd vectors;  // one column per value
+  Eigen::VectorXd values;   // lambda, of the scaled matrix
+  Eigen::MatrixXd vectors;  // V, one column per value
+  Eigen::VectorXd scale;    // diag(D)
+
+  // S = diag(sqrt(lambda)) V^T D^-1, so that S^T S = H on the significant directions.
+  Eigen::MatrixXd SqrtFactor() const {
+    Eigen::VectorXd inverse_scale = scale;
+    for (Eigen::Index i = 0; i < scale.size(); ++i) {
+      inverse_scale(i) = scale(i) > 0.0 ? 1.0 / scale(i) : 0.0;
+    }
+    return values.cwiseSqrt().asDiagonal() * vectors.transpose() * inverse_scale.asDiagonal();
+  }
+  // The generalized inverse D V diag(1 / lambda) V^T D, applied as (D V) diag(1 / lambda) (D V)^T.
+  Eigen::MatrixXd ScaledVectors() const { return scale.asDiagonal() * vectors; }
 };
 
 Eigenpairs SignificantEigenpairs(const Eigen::MatrixXd& matrix, double relative_threshold) {
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(0.5 * (matrix + matrix.transpose()));
+  const Eigen::Index n = matrix.rows();
+  Eigen::VectorXd scale(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double diagonal = matrix(i, i);
+    scale(i) = diagonal > 0.0 ? 1.0 / std::sqrt(diagonal) : 0.0;
+  }
+  const Eigen::MatrixXd scaled = scale.asDiagonal() * matrix * scale.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(0.5 * (scaled + scaled.transpose()));
   const Eigen::VectorXd& values = eigen.eigenvalues();  // ascending
   const double threshold = relative_threshold * values.maxCoeff();
   Eigen::Index count = 0;
@@ -61,7 +87,7 @@ Eigenpairs SignificantEigenpairs(const Eigen::MatrixXd& matrix, double relative_
          values(values.size() - 1 - count) > 0.0) {
     ++count;
   }
-  return {values.tail(count), eigen.eigenvectors().rightCols(count)};
+  return {values.tail(count), eigen.eigenvectors().rightCols(count), scale};
 }
 
 // Tangent coordinates [offset, offset + size) of a block in H.
@@ -112,10 +138,11 @@ std::vector<bool> EliminateUncoupledBlocks(const std::vector<Span>& blocks,
     const Eigenpairs own = SignificantEigenpairs(
         H->block(block.offset, block.offset, block.size, block.size), relative_eigen_threshold);
     const Eigen::MatrixXd H_cb_V =
-        (*H)(coupled, Eigen::seqN(block.offset, block.size)) * own.vectors;
+        (*H)(coupled, Eigen::seqN(block.offset, block.size)) * own.ScaledVectors();
     const Eigen::MatrixXd weighted = H_cb_V * own.values.cwiseInverse().asDiagonal();
     (*H)(coupled, coupled) -= weighted * H_cb_V.transpose();
-    (*b)(coupled) -= weighted * (own.vectors.transpose() * b->segment(block.offset, block.size));
+    (*b)(coupled) -=
+        weighted * (own.ScaledVectors().transpose() * b->segment(block.offset, block.size));
     eliminated[i] = true;
     for (int k = 0; k < block.size; ++k) {
       is_eliminated_coordinate[static_cast<size_t>(block.offset + k)] = true;
@@ -218,17 +245,19 @@ std::unique_ptr<MarginalizationPrior> MarginalizeLinearSystem(const Eigen::Matri
   if (m > 0) {
     // H_km H_mm^+ = (H_km V) diag(1 / lambda) V^T over the significant eigenpairs of H_mm.
     const Eigenpairs mm = SignificantEigenpairs(H.topLeftCorner(m, m), relative_eigen_threshold);
-    const Eigen::MatrixXd H_km_V = H.bottomLeftCorner(k, m) * mm.vectors;
+    const Eigen::MatrixXd DV = mm.ScaledVectors();
+    const Eigen::MatrixXd H_km_V = H.bottomLeftCorner(k, m) * DV;
     const Eigen::MatrixXd weighted = H_km_V * mm.values.cwiseInverse().asDiagonal();
     H_star -= weighted * H_km_V.transpose();
-    b_star -= weighted * (mm.vectors.transpose() * b.head(m));
+    b_star -= weighted * (DV.transpose() * b.head(m));
   }
   const Eigenpairs kk = SignificantEigenpairs(H_star, relative_eigen_threshold);
   if (kk.values.size() == 0) return nullptr;
-  const Eigen::VectorXd sqrt_values = kk.values.cwiseSqrt();
-  Eigen::MatrixXd jacobian = sqrt_values.asDiagonal() * kk.vectors.transpose();
+  // J = diag(sqrt(lambda)) V^T D^-1 and r0 = diag(1 / sqrt(lambda)) V^T D b*, so that
+  // J^T J = H* and J^T r0 = b* on the significant directions.
+  Eigen::MatrixXd jacobian = kk.SqrtFactor();
   Eigen::VectorXd residual =
-      sqrt_values.cwiseInverse().asDiagonal() * (kk.vectors.transpose() * b_star);
+      kk.values.cwiseSqrt().cwiseInverse().asDiagonal() * (kk.ScaledVectors().transpose() * b_star);
   return std::make_unique<MarginalizationPrior>(std::move(kept), std::move(jacobian),
                                                 std::move(residual));
 }

@@ -11,13 +11,17 @@
 //   H = sum J_i^T J_i,   b = sum J_i^T r_i        (b is the gradient of 0.5 sum |r_i|^2),
 //   H* = H_kk - H_km H_mm^+ H_mk,   b* = b_k - H_km H_mm^+ b_m   (Schur complement),
 // the Gauss-Newton system of the kept blocks with m optimized out (the exact marginal for
-// linear residuals). H_mm^+ is a pseudo-inverse: directions of m that nothing constrains
-// carry no information and are dropped.
+// linear residuals). H_mm^+ is a generalized inverse: directions of m that nothing
+// constrains carry no information and are dropped.
 //
-// The prior. With H* = V diag(lambda) V^T, keeping the eigenvalues above
+// Significant directions are found on the Jacobi-scaled matrix Hs = D H D, D =
+// diag(H)^-1/2, so that the test does not depend on units: in a window the bias blocks
+// can carry 1e8 times the information of a position (small random walk), and a threshold
+// relative to H's own largest eigenvalue would drop real information about the others.
+// The prior. With Hs* = D H* D = V diag(lambda) V^T, keeping the eigenvalues above
 // relative_eigen_threshold * lambda_max (the others are the unobservable directions: global
 // position and yaw for VIO, all six for a pose graph),
-//   J = diag(sqrt(lambda)) V^T  (rank x n),   r0 = diag(1 / sqrt(lambda)) V^T b* = J^{+T} b*,
+//   J = diag(sqrt(lambda)) V^T D^-1  (rank x n),   r0 = diag(1 / sqrt(lambda)) V^T D b*,
 //   r(x) = J * Minus(x, x0) + r0,   so 0.5 |r|^2 = 0.5 d^T H* d + b*^T d + const, d = Minus.
 // x0 stays FIXED: J never changes (first-estimate Jacobians), so re-linearizing at moved
 // estimates cannot turn the prior's null directions into spurious information.

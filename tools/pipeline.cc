@@ -52,15 +52,20 @@ std::optional<core::SE3d> NewestKeyframePose(const frontend::VisualFrontend& fro
 
 }  // namespace
 
+// The window of an IMU pipeline before its visual-inertial start: visual factors only.
+backend::BackendConfig VisualStartConfig(backend::BackendConfig config) {
+  config.factors.imu.enabled = false;
+  return config;
+}
+
 Pipeline::Pipeline(const PipelineConfig& config, const core::StereoRigCalibration& rig,
-                   std::vector<core::ImuSample> imu, int64_t first_frame_t_ns)
+                   std::vector<core::ImuSample> imu)
     : config_(config),
       rig_(rig),
       imu_(std::move(imu)),
       rectifier_(std::make_unique<core::StereoRectifier>(rig)),
       T_body_cam_(rectifier_->rectified_left().T_body_cam),
-      frontend_(config.frontend, rig),
-      window_(config.backend, RectifiedRig(rig, *rectifier_)) {
+      frontend_(config.frontend, rig) {
   if (config_.needs_dense_stereo()) {
     dense_stereo_ = std::make_unique<mapping::DenseStereo>(
         config_.mapping.dense_stereo,
@@ -76,32 +81,115 @@ Pipeline::Pipeline(const PipelineConfig& config, const core::StereoRigCalibratio
         "but the flight has " +
         std::to_string(imu_.size()) + " IMU samples");
   }
-  Initialize(first_frame_t_ns);
+  const bool inertial = config_.backend.factors.imu.enabled;
+  window_ = std::make_unique<backend::SlidingWindowSmoother>(
+      inertial ? VisualStartConfig(config_.backend) : config_.backend,
+      RectifiedRig(rig, *rectifier_));
+  initialization_.done = !inertial;
 }
 
 Pipeline::~Pipeline() = default;
 
-void Pipeline::Initialize(int64_t first_frame_t_ns) {
-  if (!config_.backend.factors.imu.enabled) return;
-  const backend::StaticInitConfig& static_start = config_.backend.initialization.static_start;
-  const int64_t window_ns = core::SecondsToNs(static_start.window_s);
-  // The window ends at the first frame, or window_s after the first sample if later.
-  const int64_t end_ns = std::max(first_frame_t_ns, imu_.front().t_ns + window_ns);
-  const auto end = std::upper_bound(
-      imu_.begin(), imu_.end(), end_ns,
-      [](int64_t t_ns, const core::ImuSample& sample) { return t_ns < sample.t_ns; });
-  const std::vector<core::ImuSample> samples(imu_.begin(), end);
-  const backend::StaticInitialization init = backend::InitializeStatic(
-      samples, rig_.imu, static_start, config_.backend.factors.imu.preintegration.gravity_m_s2);
-  if (!init.ok) {
-    throw core::DegenerateInputError(
-        "cannot initialize the visual-inertial window from a static start: " + init.reason +
-        " (perch run needs the vehicle still during the first backend.initialization."
-        "static_start.window_s seconds; use a visual-only pipeline otherwise)");
+void Pipeline::TryInitialize(bool keyframe) {
+  if (initialization_.done || window_->empty() || pending_job_.valid()) return;
+  std::vector<backend::AlignmentFrame> keyframes;
+  for (const backend::KeyframeState& k : window_->WindowKeyframes()) {
+    keyframes.push_back({k.t_ns, k.T_world_body()});
   }
-  initial_state_ = init.state;
-  window_.SetInitialState(init.state);
-  frontend_.SetInitialPose(init.state.T_world_body());
+  std::vector<backend::AlignmentFrame> frames;
+  for (const core::StampedPose& frame : frames_) {
+    if (frame.t_ns >= keyframes.front().t_ns) frames.push_back({frame.t_ns, frame.T_world_body});
+  }
+  backend::InertialStart start;
+  try {
+    start = backend::InitializeInertial(keyframes, frames, imu_, rig_.imu,
+                                        config_.backend.initialization,
+                                        config_.backend.factors.imu.preintegration);
+  } catch (const core::DegenerateInputError& e) {
+    start.reason = e.what();
+  }
+  if (start.ok) {
+    StartInertial(start);
+    return;
+  }
+  if (!keyframe) return;
+  ++initialization_.failed_attempts;
+  constexpr size_t kMaxLoggedFailures = 20;
+  if (initialization_.failures.size() < kMaxLoggedFailures) {
+    initialization_.failures.push_back(std::to_string(frames.back().t_ns) + ": " + start.reason);
+  }
+}
+
+void Pipeline::StartInertial(const backend::InertialStart& start) {
+  const core::SE3d T_world_visual(start.q_world_visual, Eigen::Vector3d::Zero());
+  const Eigen::Matrix3d R_world_visual = start.q_world_visual.toRotationMatrix();
+  // The keyframes' new landmarks seed the new window, at the visual window's estimates
+  // where it has them; landmarks it re-declared join their new anchor's input.
+  std::map<uint64_t, backend::LandmarkState> refined;
+  for (const backend::LandmarkState& landmark : window_->Landmarks())
+    refined[landmark.id] = landmark;
+  for (auto& [t_ns, input] : visual_inputs_) {
+    for (core::NewLandmark& landmark : input.new_landmarks) {
+      const auto it = refined.find(landmark.id);
+      if (it != refined.end() && it->second.anchor_t_ns == t_ns) {
+        landmark.p_world_initial = it->second.position();
+        refined.erase(it);
+      }
+    }
+  }
+  for (const auto& [id, landmark] : refined) {
+    const auto input = visual_inputs_.find(landmark.anchor_t_ns);
+    if (input == visual_inputs_.end()) continue;
+    input->second.new_landmarks.push_back({id, landmark.position(), Eigen::Matrix3d::Identity()});
+  }
+  auto inertial = std::make_unique<backend::SlidingWindowSmoother>(config_.backend,
+                                                                   RectifiedRig(rig_, *rectifier_));
+  for (const backend::KeyframeState& state : start.states) {
+    backend::KeyframeInput input = visual_inputs_.at(state.t_ns);
+    for (core::NewLandmark& landmark : input.new_landmarks) {
+      landmark.p_world_initial = T_world_visual * landmark.p_world_initial;
+      landmark.covariance = R_world_visual * landmark.covariance * R_world_visual.transpose();
+    }
+    input.T_world_body_guess = state.T_world_body();
+    for (core::RelativePoseMeasurement& relative : input.relative_poses) {
+      if (relative.T_world_from) relative.T_world_from = T_world_visual * *relative.T_world_from;
+    }
+    const backend::UpdateReport report = inertial->AddKeyframe(input, state);
+    if (report.marginalized) RecordEstimate(*report.marginalized);
+  }
+  visual_start_health_ = window_->counters();
+  window_ = std::move(inertial);
+  visual_inputs_.clear();
+
+  // Everything delivered so far moves into the world frame.
+  for (core::StampedPose& frame : frames_) frame.T_world_body = T_world_visual * frame.T_world_body;
+  for (auto& [t_ns, estimate] : estimates_) {
+    estimate.SetPose(T_world_visual * estimate.T_world_body());
+    if (icp_) icp_->SetFinalPose(t_ns, estimate.T_world_body());
+  }
+  for (backend::KeyframeInput& input : accepted_inputs_) {
+    if (input.T_world_body_guess)
+      input.T_world_body_guess = T_world_visual * *input.T_world_body_guess;
+    for (core::NewLandmark& landmark : input.new_landmarks) {
+      landmark.p_world_initial = T_world_visual * landmark.p_world_initial;
+      landmark.covariance = R_world_visual * landmark.covariance * R_world_visual.transpose();
+    }
+  }
+  frontend::BackendUpdate update = MakeUpdate(*window_);
+  for (const auto& keyframe : frontend_.map().keyframes()) {
+    update.T_world_body_by_t_ns.emplace(
+        keyframe.t_ns, T_world_visual * keyframe.T_world_cam * T_body_cam_.inverse());
+  }
+  frontend_.UpdateFromBackend(update);
+  gyro_bias_ = window_->Latest().gyro_bias_vector();
+
+  initialization_.done = true;
+  initialization_.mode = start.mode;
+  initialization_.t_ns = frames_.back().t_ns;
+  initialization_.keyframes = static_cast<int64_t>(start.states.size());
+  initialization_.state = start.states.back();
+  initialization_.tilt_deg =
+      core::AngleBetween(start.q_world_visual, Eigen::Quaterniond::Identity()) * 180.0 / M_PI;
 }
 
 std::optional<Eigen::Quaterniond> Pipeline::GyroRotation(int64_t t0_ns, int64_t t1_ns) {
@@ -163,6 +251,7 @@ void Pipeline::ProcessFrame(int64_t t_ns, const frontend::StereoImages& images) 
        result.is_keyframe ? frontend::KeyframeReasonName(frontend_.last_keyframe_reason()) : "none",
        result.counters, frontend_ms});
   if (result.is_keyframe && result.observations) AddKeyframe(result, rectified);
+  TryInitialize(false);
 }
 
 void Pipeline::AddKeyframe(const frontend::FrameResult& result,
@@ -225,27 +314,27 @@ Pipeline::KeyframeJob Pipeline::RunKeyframeJob(backend::KeyframeInput input,
   }
   if (icp_) AlignKeyframe(&job);
   const Clock::time_point start = Clock::now();
-  job.report = window_.AddKeyframe(job.input);
+  job.report = window_->AddKeyframe(job.input);
   job.timings.emplace_back("backend: window update", 1e3 * job.report.solve_time_s);
   if (job.report.marginalized) {
     job.timings.emplace_back("backend: marginalization", 1e3 * job.report.marginalization_time_s);
   }
   if (job.report.accepted) {
-    job.update = MakeUpdate(window_);
+    job.update = MakeUpdate(*window_);
   } else if (icp_) {
     icp_->RemoveKeyframe(job.input.t_ns);
   }
   if (icp_ && job.report.marginalized) {
     icp_->SetFinalPose(job.report.marginalized->t_ns, job.report.marginalized->T_world_body());
   }
-  if (!window_.empty()) job.gyro_bias = window_.Latest().gyro_bias_vector();
+  if (!window_->empty()) job.gyro_bias = window_->Latest().gyro_bias_vector();
   job.timings.emplace_back("backend", MsSince(start));
   return job;
 }
 
 void Pipeline::AlignKeyframe(KeyframeJob* job) {
   std::map<int64_t, core::SE3d> T_world_body;
-  for (const backend::KeyframeState& k : window_.WindowKeyframes()) {
+  for (const backend::KeyframeState& k : window_->WindowKeyframes()) {
     T_world_body[k.t_ns] = k.T_world_body();
   }
   backend::KeyframeInput& input = job->input;
@@ -282,7 +371,10 @@ void Pipeline::ApplyKeyframeJob(KeyframeJob job) {
     ++counters_.icp_outcomes[(icp.kind == "loop" ? "loop_" : "") + icp.outcome];
     icp_log_.push_back(std::move(icp));
   }
-  if (job.report.marginalized) RecordEstimate(*job.report.marginalized);
+  if (job.report.marginalized) {
+    RecordEstimate(*job.report.marginalized);
+    visual_inputs_.erase(job.report.marginalized->t_ns);
+  }
   gyro_bias_ = job.gyro_bias;
   if (!job.report.accepted) {
     counters_.backend_rejections.push_back(std::to_string(job.input.t_ns) + ": " +
@@ -294,7 +386,9 @@ void Pipeline::ApplyKeyframeJob(KeyframeJob job) {
     clouds_[job.input.t_ns] = {std::move(job.cloud_cam), std::move(job.gated_cam)};
   }
   frontend_.UpdateFromBackend(job.update);
+  if (!initialization_.done) visual_inputs_[job.input.t_ns] = job.input;
   if (config_.backend.batch.enabled) accepted_inputs_.push_back(std::move(job.input));
+  TryInitialize(true);
 }
 
 void Pipeline::JoinKeyframeJob() {
@@ -311,7 +405,7 @@ void Pipeline::RecordEstimate(const backend::KeyframeState& state) {
 
 void Pipeline::Finish() {
   JoinKeyframeJob();
-  for (const backend::KeyframeState& k : window_.WindowKeyframes()) RecordEstimate(k);
+  for (const backend::KeyframeState& k : window_->WindowKeyframes()) RecordEstimate(k);
   if (config_.backend.batch.enabled) RunBatch();
   keyframes_.clear();
   for (const auto& [t_ns, state] : estimates_) keyframes_.push_back({t_ns, state.T_world_body()});

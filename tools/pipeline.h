@@ -4,12 +4,17 @@
 // keyframe) go to the sliding-window smoother, whose refined poses and landmarks go back
 // to the frontend. Finish() optionally re-optimizes all keyframes with the batch smoother.
 //
-// Frames: the world frame is the backend's, z up. With the IMU factors on, the window
-// starts from a static initialization (backend/initialization.h) over the first
-// static_start.window_s seconds of IMU: the samples just before the first frame when the
-// IMU covers them, else the first samples of the flight (the replay is offline, so it may
-// read ahead; a body that is still over that time has the same attitude at the first
-// frame). Visual-only pipelines start at the identity.
+// Frames: the world frame is the backend's, z up. Visual-only pipelines start at the
+// identity. With the IMU factors on, the pipeline starts visual-only (a window without IMU
+// factors, in the frontend's visual frame) and initializes from what the data shows
+// (backend/initialization.h InitializeInertial): a static start once the frames have stood
+// still for static_start.window_s with a still IMU, else a moving start by visual-inertial
+// alignment of the window's keyframes once there are moving_start.min_keyframes. It tries
+// after every keyframe (and the static test after every frame); failed attempts are
+// counted with their reasons. On success the world frame is the visual frame tilted onto
+// gravity: the visual window's keyframes and landmarks seed a visual-inertial window with
+// the initialization's states, and every pose delivered so far (frames, finished
+// keyframes, the frontend's map) is moved into the world frame.
 //
 // Trajectories: `frames` holds the frontend's pose of every frame as it was delivered
 // online; `keyframes` the smoother's final estimate of every keyframe (the window's at
@@ -48,6 +53,7 @@
 #include <vector>
 
 #include "backend/batch_smoother.h"
+#include "backend/initialization.h"
 #include "backend/sliding_window_smoother.h"
 #include "core/calibration.h"
 #include "core/sensor_types.h"
@@ -108,13 +114,25 @@ struct IcpLog {
   core::SE3d T_target_source_body;
 };
 
+// The visual-inertial start of an IMU pipeline.
+struct InitializationLog {
+  bool done = false;
+  std::string mode;       // "static" or "moving" when done
+  int64_t t_ns = 0;       // the frame at which it succeeded
+  int64_t keyframes = 0;  // the window's keyframes it used
+  int failed_attempts = 0;
+  std::vector<std::string> failures;  // "t_ns: reason" of the first failed attempts
+  double tilt_deg = 0.0;              // rotation of the visual frame onto gravity
+  backend::KeyframeState state;       // the newest keyframe's state from the initialization
+};
+
 class Pipeline {
  public:
   // `imu` holds the flight's samples in time order (may be empty for visual-only pipelines).
-  // Throws core::DegenerateInputError when the config needs an IMU the flight lacks or the
-  // window cannot initialize, core::InputError for unusable calibrations.
+  // Throws core::DegenerateInputError when the config needs an IMU the flight lacks,
+  // core::InputError for unusable calibrations.
   Pipeline(const PipelineConfig& config, const core::StereoRigCalibration& rig,
-           std::vector<core::ImuSample> imu, int64_t first_frame_t_ns);
+           std::vector<core::ImuSample> imu);
   ~Pipeline();
 
   // Frames in strictly increasing time; raw (unrectified) images.
@@ -126,14 +144,21 @@ class Pipeline {
   const PipelineConfig& config() const { return config_; }
   const core::Trajectory& frames() const { return frames_; }
   const core::Trajectory& keyframes() const { return keyframes_; }
+  // After Finish(): every keyframe's final state (velocity and biases stay at their
+  // initial values in visual-only pipelines).
+  const std::map<int64_t, backend::KeyframeState>& keyframe_states() const { return estimates_; }
   const std::vector<FrameLog>& frame_log() const { return frame_log_; }
   const std::vector<IcpLog>& icp_log() const { return icp_log_; }
   const PipelineCounters& counters() const { return counters_; }
-  const backend::HealthCounters& window_health() const { return window_.counters(); }
+  const backend::HealthCounters& window_health() const { return window_->counters(); }
+  // The visual-only window's counters before the visual-inertial start (IMU pipelines).
+  const std::optional<backend::HealthCounters>& visual_start_health() const {
+    return visual_start_health_;
+  }
   const std::optional<backend::BatchReport>& batch_report() const { return batch_report_; }
   const StageTimings& timings() const { return timings_; }
-  // The static initialization's state (IMU pipelines only).
-  const std::optional<backend::KeyframeState>& initial_state() const { return initial_state_; }
+  // How the visual-inertial start went (IMU pipelines only).
+  const InitializationLog& initialization() const { return initialization_; }
   // Accepted keyframes' dense clouds in the rectified left camera frame (run.build_map).
   const std::map<int64_t, KeyframeCloud>& keyframe_clouds() const { return clouds_; }
   // The camera frame of the clouds.
@@ -144,7 +169,10 @@ class Pipeline {
   const std::optional<FusedMap>& map() const { return map_; }
 
  private:
-  void Initialize(int64_t first_frame_t_ns);
+  // Tries the visual-inertial start; `keyframe`: a keyframe was just applied (else only
+  // the static test runs, and a failure is not counted).
+  void TryInitialize(bool keyframe);
+  void StartInertial(const backend::InertialStart& start);
   std::optional<Eigen::Quaterniond> GyroRotation(int64_t t0_ns, int64_t t1_ns);
   void AddKeyframe(const frontend::FrameResult& result, const frontend::StereoImages& rectified);
 
@@ -181,8 +209,11 @@ class Pipeline {
   std::unique_ptr<frontend::IcpFrontend> icp_;          // when enabled
   std::map<int64_t, KeyframeCloud> clouds_;             // run.build_map
   std::optional<FusedMap> map_;
-  backend::SlidingWindowSmoother window_;
-  std::optional<backend::KeyframeState> initial_state_;
+  std::unique_ptr<backend::SlidingWindowSmoother> window_;
+  // IMU pipelines before the start: the visual window's inputs (visual frame).
+  std::map<int64_t, backend::KeyframeInput> visual_inputs_;
+  InitializationLog initialization_;
+  std::optional<backend::HealthCounters> visual_start_health_;
 
   std::future<KeyframeJob> pending_job_;
   int frames_since_job_ = 0;  // frames tracked while pending_job_ runs

@@ -4,6 +4,7 @@
 // into RUN_DIR:
 //   trajectory_frames.tum     every frame's pose (the frontend's, as delivered online)
 //   trajectory_keyframes.tum  every keyframe's final estimate
+//   keyframe_states.csv       every keyframe's final state: pose, velocity, biases
 //   frames.csv                per frame: tracking status, keyframe reason, feature counts,
 //                             alignment residual, frontend time
 //   icp.csv                   per alignment (ICP pipelines: sequential, loop closure):
@@ -22,8 +23,10 @@
 // The config, the dataset and the initialization are checked before anything is written.
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <opencv2/core/utility.hpp>
@@ -61,6 +64,7 @@ struct RunOptions {
   std::string config_path;
   std::string out_dir;
   size_t max_frames = 0;
+  double start_time_s = 0.0;  // after the first stereo frame
   bool force = false;
   bool quiet = false;
   bool strict = false;
@@ -70,6 +74,7 @@ struct RunOptions {
 
 constexpr const char* kOutputs[] = {"trajectory_frames.tum",
                                     "trajectory_keyframes.tum",
+                                    "keyframe_states.csv",
                                     "frames.csv",
                                     "config.yaml",
                                     "report.json",
@@ -107,15 +112,20 @@ struct Flight {
   std::vector<core::ImuSample> imu;
 };
 
-Flight ReadFlight(const core::EurocDataset& dataset, size_t max_frames) {
+// The stereo frames from start_time_s after the first (at most max_frames, 0: all) and
+// the whole IMU stream.
+Flight ReadFlight(const core::EurocDataset& dataset, size_t max_frames, double start_time_s) {
   Flight flight;
   core::StereoFrameReader stereo = dataset.ReadStereo();
   core::StereoFrame frame;
+  std::optional<int64_t> start_ns;
   while ((max_frames == 0 || flight.frames.size() < max_frames) && stereo.Next(&frame)) {
-    flight.frames.push_back(frame);
+    if (!start_ns) start_ns = frame.t_ns + core::SecondsToNs(start_time_s);
+    if (frame.t_ns >= *start_ns) flight.frames.push_back(frame);
   }
   if (flight.frames.empty()) {
-    throw core::InputError(dataset.mav0_dir().string() + " has no stereo pairs");
+    throw core::InputError(dataset.mav0_dir().string() + " has no stereo pairs" +
+                           (start_ns ? " from --start-time on" : ""));
   }
   core::ImuCsvReader imu = dataset.ReadImu();
   core::ImuSample sample;
@@ -160,6 +170,20 @@ std::string PoseCsv(const core::SE3d& T) {
   out << Fixed(t.x(), 5) << ',' << Fixed(t.y(), 5) << ',' << Fixed(t.z(), 5) << ','
       << Fixed(q.x(), 7) << ',' << Fixed(q.y(), 7) << ',' << Fixed(q.z(), 7) << ','
       << Fixed(q.w(), 7);
+  return out.str();
+}
+
+std::string KeyframeStatesCsv(const std::map<int64_t, backend::KeyframeState>& states) {
+  std::ostringstream out;
+  out << "#timestamp [ns],tx,ty,tz,qx,qy,qz,qw,vx [m/s],vy,vz,bgx [rad/s],bgy,bgz,"
+         "bax [m/s^2],bay,baz\n";
+  for (const auto& [t_ns, state] : states) {
+    out << t_ns << ',' << PoseCsv(state.T_world_body());
+    for (const auto* block : {&state.velocity, &state.gyro_bias, &state.accel_bias}) {
+      for (double value : *block) out << ',' << Fixed(value, 7);
+    }
+    out << '\n';
+  }
   return out.str();
 }
 
@@ -213,6 +237,54 @@ Json HealthJson(const backend::HealthCounters& h) {
           {"redeclared_landmarks", h.redeclared_landmarks}};
 }
 
+// The initialization's state against the ground truth at its time (nearest row within
+// 10 ms): errors that do not depend on the world frame's yaw and origin.
+Json InitializationTruthJson(const backend::KeyframeState& state,
+                             const core::EurocDataset& dataset) {
+  if (!dataset.has_ground_truth()) return nullptr;
+  core::GroundTruthCsvReader reader = dataset.ReadGroundTruth();
+  core::GroundTruthState row;
+  std::optional<core::GroundTruthState> nearest;
+  while (reader.Next(&row)) {
+    if (!row.has_rotation || !row.has_velocity_and_biases) return nullptr;
+    if (!nearest || std::abs(row.t_ns - state.t_ns) < std::abs(nearest->t_ns - state.t_ns)) {
+      nearest = row;
+    }
+  }
+  if (!nearest || std::abs(nearest->t_ns - state.t_ns) > 10'000'000) return nullptr;
+  const Eigen::Quaterniond q_est = state.T_world_body().quaternion();
+  const Eigen::Quaterniond q_true = nearest->T_world_body.quaternion();
+  const Eigen::Vector3d up_est = q_est.conjugate() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d up_true = q_true.conjugate() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d v_est = q_est.conjugate() * state.v_world();
+  const Eigen::Vector3d v_true = q_true.conjugate() * nearest->v_world;
+  return {{"gravity_direction_error_deg",
+           std::atan2(up_est.cross(up_true).norm(), up_est.dot(up_true)) * 180.0 / M_PI},
+          {"velocity_error_m_s", (v_est - v_true).norm()},
+          {"speed_m_s", v_true.norm()},
+          {"gyro_bias_error_rad_s", (state.gyro_bias_vector() - nearest->gyro_bias).norm()}};
+}
+
+Json InitializationJson(const Pipeline& pipeline, const core::EurocDataset& dataset) {
+  if (!pipeline.config().backend.factors.imu.enabled) return nullptr;
+  const InitializationLog& init = pipeline.initialization();
+  Json json = {{"done", init.done},
+               {"mode", init.mode},
+               {"failed_attempts", init.failed_attempts},
+               {"failures", init.failures}};
+  if (init.done) {
+    const int64_t first_ns = pipeline.frames().front().t_ns;
+    json["after_first_frame_s"] = core::NsToSeconds(init.t_ns - first_ns);
+    json["keyframes"] = init.keyframes;
+    json["tilt_deg"] = init.tilt_deg;
+    json["truth"] = InitializationTruthJson(init.state, dataset);
+  }
+  if (pipeline.visual_start_health()) {
+    json["visual_start_health"] = HealthJson(*pipeline.visual_start_health());
+  }
+  return json;
+}
+
 // ATE of each evaluated trajectory, from perch eval's report.
 Json MetricsSummary(const Json& eval) {
   Json summary = Json::object();
@@ -238,7 +310,7 @@ struct RunSummary {
 };
 
 Json ReportJson(const RunOptions& options, const Pipeline& pipeline, const RunSummary& run,
-                const Json& metrics, const Json& map) {
+                const core::EurocDataset& dataset, const Json& metrics, const Json& map) {
   const PipelineCounters& c = pipeline.counters();
   Json report = {
       {"dataset", options.dataset_dir},
@@ -260,6 +332,7 @@ Json ReportJson(const RunOptions& options, const Pipeline& pipeline, const RunSu
         {"residual_gate_keyframes", c.residual_gate_keyframes},
         {"residual_gate_points", c.residual_gate_points}}},
       {"backend_health", HealthJson(pipeline.window_health())},
+      {"initialization", InitializationJson(pipeline, dataset)},
       {"timing", TimingJson(pipeline.timings())},
       {"metrics", metrics}};
   if (!map.is_null()) report["map"] = map;
@@ -297,6 +370,33 @@ std::string MapText(const Json& map) {
   return out.str();
 }
 
+std::string InitializationText(const Json& init) {
+  if (init.is_null()) return "";
+  std::ostringstream out;
+  if (init["done"].get<bool>()) {
+    out << "visual-inertial start: " << init["mode"].get<std::string>() << ", "
+        << Fixed(init["after_first_frame_s"], 2) << " s after the first frame from "
+        << init["keyframes"] << " keyframes (gravity tilt of the visual frame "
+        << Fixed(init["tilt_deg"], 2) << " deg), after " << init["failed_attempts"]
+        << " failed attempts; visual-only before\n";
+    const Json& truth = init["truth"];
+    if (!truth.is_null()) {
+      out << "  against the ground truth: gravity direction "
+          << Fixed(truth["gravity_direction_error_deg"], 3) << " deg, velocity "
+          << Fixed(truth["velocity_error_m_s"], 4) << " m/s (speed " << Fixed(truth["speed_m_s"], 2)
+          << " m/s), gyro bias " << Fixed(truth["gyro_bias_error_rad_s"], 5) << " rad/s\n";
+    }
+  } else {
+    out << "visual-inertial start never succeeded (" << init["failed_attempts"]
+        << " failed attempts): the whole flight is visual-only\n";
+  }
+  const Json& failures = init["failures"];
+  for (size_t i = 0; i < failures.size() && i < 3; ++i) {
+    out << "  attempt at " << failures[i].get<std::string>() << "\n";
+  }
+  return out.str();
+}
+
 // The human-readable report: the same content as report.json, as tables.
 std::string ReportText(const Json& report) {
   std::ostringstream out;
@@ -320,6 +420,7 @@ std::string ReportText(const Json& report) {
   for (const Json& rejection : c["backend_rejections"]) {
     out << "  dropped keyframe " << rejection.get<std::string>() << "\n";
   }
+  out << InitializationText(report["initialization"]);
   if (!c["icp_outcomes"].empty()) {
     out << "icp alignments:";
     for (const auto& [outcome, n] : c["icp_outcomes"].items()) out << " " << outcome << " " << n;
@@ -364,12 +465,12 @@ int RunRun(const RunOptions& options) {
   read.strict = options.strict;
   read.max_rejected_fraction = options.max_rejected_fraction;
   const core::EurocDataset dataset(options.dataset_dir, read);
-  const Flight flight = ReadFlight(dataset, options.max_frames);
+  const Flight flight = ReadFlight(dataset, options.max_frames, options.start_time_s);
   const core::StereoRigCalibration& rig = dataset.calibration();
   // The pipeline runs its own two threads (tools/pipeline.h); OpenCV's pool on top of
   // them only oversubscribes the cores (remap and block matching slowed down 2x).
   cv::setNumThreads(1);
-  Pipeline pipeline(config, rig, flight.imu, flight.frames.front().t_ns);
+  Pipeline pipeline(config, rig, flight.imu);
   const fs::path out_dir(options.out_dir);
   PrepareOutput(out_dir, options.force);
 
@@ -404,6 +505,8 @@ int RunRun(const RunOptions& options) {
 
   core::WriteTumTrajectory(out_dir / "trajectory_frames.tum", pipeline.frames());
   core::WriteTumTrajectory(out_dir / "trajectory_keyframes.tum", pipeline.keyframes());
+  core::WriteFileAtomic(out_dir / "keyframe_states.csv",
+                        KeyframeStatesCsv(pipeline.keyframe_states()));
   core::WriteFileAtomic(out_dir / "frames.csv", FrameLogCsv(pipeline.frame_log()));
   if (config.icp.enabled) core::WriteFileAtomic(out_dir / "icp.csv", IcpLogCsv(pipeline.icp_log()));
   core::WriteFileAtomic(out_dir / "config.yaml", core::ConfigToYaml(config));
@@ -442,7 +545,7 @@ int RunRun(const RunOptions& options) {
                                *alignment_mode, sim::ReadLandingTruth(truth_dir));
     }
   }
-  const Json report = ReportJson(options, pipeline, run, metrics, map);
+  const Json report = ReportJson(options, pipeline, run, dataset, metrics, map);
   core::WriteFileAtomic(out_dir / "report.json", report.dump(2) + "\n");
   const std::string text = ReportText(report);
   core::WriteFileAtomic(out_dir / "report.md", "# perch run\n\n```\n" + text + "```\n");
@@ -463,6 +566,11 @@ void AddRunCommand(CLI::App& app, CommandRunner* run) {
       ->required();
   cmd->add_option("--out", options->out_dir, "run folder for the outputs")->required();
   cmd->add_option("--max-frames", options->max_frames, "process only the first N frames (0: all)")
+      ->capture_default_str();
+  cmd->add_option("--start-time", options->start_time_s,
+                  "start the replay this many seconds after the first stereo frame (a flight "
+                  "in the middle: IMU pipelines then start in motion)")
+      ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
   cmd->add_flag("--force", options->force,
                 "write into a non-empty folder, replacing an earlier run's outputs");

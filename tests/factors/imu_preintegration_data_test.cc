@@ -102,7 +102,7 @@ TEST(ImuPreintegrationDataTest, EurocRelativeMotionIsConsistentWithTheCovariance
                                            imu, ImuPreintegrationConfig(), states[i].gyro_bias,
                                            states[i].accel_bias);
     const Vector9d error = PreintegrationError(preintegration, states[i], *j);
-    const Matrix9d& covariance = preintegration.preintegrated().covariance;
+    const Matrix9d covariance = preintegration.preintegrated().covariance.topLeftCorner<9, 9>();
     nees.push_back(MahalanobisSquared(covariance, error));
     nees_rotation.push_back(MahalanobisSquared(covariance.block<3, 3>(0, 0), error.segment<3>(0)));
     nees_velocity.push_back(MahalanobisSquared(covariance.block<3, 3>(3, 3), error.segment<3>(3)));

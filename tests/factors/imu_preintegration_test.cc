@@ -20,6 +20,7 @@ namespace {
 using test::ImuBiases;
 using test::SyntheticMotion;
 using Vector9d = Eigen::Matrix<double, 9, 1>;
+using Vector15d = Eigen::Matrix<double, 15, 1>;
 
 constexpr int64_t kT0Ns = 300'000'000;    // 0.3 s into the motion
 constexpr int64_t kT1Ns = 1'300'000'000;  // 1 s later
@@ -135,43 +136,66 @@ Vector9d DeltaError(const PreintegratedImu& reference, const PreintegratedImu& o
   return error;
 }
 
+// The factor's residual at the truth, [Log(dR_measured^T dR_true), dv_true - dv_measured,
+// dp_true - dp_measured, b_g,j - b_g,i, b_a,j - b_a,i]: the error convention of the
+// covariance (true = measured + error), in which the bias change enters with the bias
+// Jacobians' sign.
+Vector15d FactorError(const PreintegratedImu& truth, const PreintegratedImu& measured,
+                      const ImuBiases& start, const ImuBiases& end) {
+  Vector15d error;
+  error.head<9>() = DeltaError(measured, truth);
+  error.segment<3>(9) = end.gyro - start.gyro;
+  error.segment<3>(12) = end.accel - start.accel;
+  return error;
+}
+
 TEST(ImuPreintegrationTest, CovarianceMatchesMonteCarlo) {
-  // 4000 runs put the relative standard error of each sample variance at sqrt(2 / 4000) =
-  // 2.2 %, so the 10 % bound is 4.5 sigma; correlations have standard errors below 0.016,
-  // so 0.08 is 5 sigma.
+  // White noise and a bias random walk in every sample, preintegrated with the biases of
+  // t0 as the estimator must: the propagated 15x15 covariance matches the spread of the
+  // deltas and of the bias change, correlations included. 4000 runs put the relative
+  // standard error of each sample variance at sqrt(2 / 4000) = 2.2 %, so the 10 % bound is
+  // 4.5 sigma; correlations have standard errors below 0.016, so 0.08 is 5 sigma. The random
+  // walk is 30x EuRoC's so that its share of the deltas' spread is large (about 40 % of dv).
   constexpr int kRuns = 4000;
   constexpr double rate_hz = 200.0;
   const SyntheticMotion motion = SyntheticMotion::Figure8();
-  const core::ImuCalibration imu = EurocImu(rate_hz);
+  core::ImuCalibration imu = EurocImu(rate_hz);
+  imu.gyro_random_walk *= 30.0;
+  imu.accel_random_walk *= 30.0;
   const core::ImuSegment clean = Segment(motion, kT0Ns, kT1Ns, rate_hz, {}, kBiases);
   const ImuPreintegration reference(clean, imu, SyntheticConfig(), kBiases.gyro, kBiases.accel);
-
-  std::mt19937 rng(20240517);
-  std::normal_distribution<double> gyro_noise(0.0, imu.gyro_noise_density * std::sqrt(rate_hz));
-  std::normal_distribution<double> accel_noise(0.0, imu.accel_noise_density * std::sqrt(rate_hz));
-  std::vector<Vector9d> errors;
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const auto gaussian3 = [&] { return Eigen::Vector3d(normal(rng), normal(rng), normal(rng)); };
+  const double h = 1.0 / rate_hz;
+  std::vector<Vector15d> errors;
   errors.reserve(kRuns);
   for (int run = 0; run < kRuns; ++run) {
     core::ImuSegment noisy = clean;
-    for (core::ImuSample& sample : noisy.samples) {
-      for (int axis = 0; axis < 3; ++axis) {
-        sample.gyro(axis) += gyro_noise(rng);
-        sample.accel(axis) += accel_noise(rng);
+    ImuBiases drift;  // the biases' change since t0
+    for (size_t k = 0; k < noisy.samples.size(); ++k) {
+      core::ImuSample& sample = noisy.samples[k];
+      if (k > 0) {
+        drift.gyro += imu.gyro_random_walk * std::sqrt(h) * gaussian3();
+        drift.accel += imu.accel_random_walk * std::sqrt(h) * gaussian3();
       }
+      sample.gyro += drift.gyro + imu.gyro_noise_density * std::sqrt(rate_hz) * gaussian3();
+      sample.accel += drift.accel + imu.accel_noise_density * std::sqrt(rate_hz) * gaussian3();
     }
     const ImuPreintegration run_preintegration(noisy, imu, SyntheticConfig(), kBiases.gyro,
                                                kBiases.accel);
-    errors.push_back(DeltaError(reference.preintegrated(), run_preintegration.preintegrated()));
+    errors.push_back(
+        FactorError(reference.preintegrated(), run_preintegration.preintegrated(), {}, drift));
   }
-  Vector9d mean = Vector9d::Zero();
-  for (const Vector9d& e : errors) mean += e / kRuns;
-  Matrix9d sample_covariance = Matrix9d::Zero();
-  for (const Vector9d& e : errors) sample_covariance += (e - mean) * (e - mean).transpose();
+  Vector15d mean = Vector15d::Zero();
+  for (const Vector15d& e : errors) mean += e / kRuns;
+  Matrix15d sample_covariance = Matrix15d::Zero();
+  for (const Vector15d& e : errors) sample_covariance += (e - mean) * (e - mean).transpose();
   sample_covariance /= kRuns - 1;
 
-  const Matrix9d& propagated = reference.preintegrated().covariance;
-  const Vector9d sigma = propagated.diagonal().cwiseSqrt();
-  for (int i = 0; i < 9; ++i) {
+  const Matrix15d& propagated = reference.preintegrated().covariance;
+  const Vector15d sigma = propagated.diagonal().cwiseSqrt();
+  for (int i = 0; i < 15; ++i) {
     EXPECT_NEAR(sample_covariance(i, i) / propagated(i, i), 1.0, 0.1) << "entry " << i;
     for (int j = 0; j < i; ++j) {
       EXPECT_NEAR(sample_covariance(i, j) / (sigma(i) * sigma(j)),
@@ -179,6 +203,14 @@ TEST(ImuPreintegrationTest, CovarianceMatchesMonteCarlo) {
           << "entry " << i << ", " << j;
     }
   }
+  // The random walk's share of dv is large enough that Forster's decoupled model (white
+  // noise alone in the deltas) would fail the check above.
+  core::ImuCalibration white_only = imu;
+  white_only.gyro_random_walk = 1e-12;
+  white_only.accel_random_walk = 1e-12;
+  const ImuPreintegration decoupled(clean, white_only, SyntheticConfig(), kBiases.gyro,
+                                    kBiases.accel);
+  EXPECT_GT(propagated(3, 3), 1.3 * decoupled.preintegrated().covariance(3, 3));
 }
 
 TEST(ImuPreintegrationTest, BiasJacobiansMatchNumericDerivatives) {
@@ -249,19 +281,22 @@ TEST(ImuPreintegrationTest, FirstOrderCorrectionApproximatesReintegration) {
   EXPECT_FALSE(preintegration.NeedsReintegration(bg, ba));
 }
 
-TEST(ImuPreintegrationTest, FactorCovarianceAddsBiasRandomWalk) {
+TEST(ImuPreintegrationTest, FactorCovarianceCarriesTheBiasRandomWalk) {
   const core::ImuCalibration imu = EurocImu(200.0);
   const ImuPreintegration preintegration(
       Segment(SyntheticMotion::Figure8(), kT0Ns, kT0Ns + 500'000'000, 200.0), imu,
       SyntheticConfig(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   const Matrix15d covariance = preintegration.FactorCovariance();
-  EXPECT_EQ(Matrix9d(covariance.topLeftCorner<9, 9>()), preintegration.preintegrated().covariance);
+  EXPECT_EQ(covariance, preintegration.preintegrated().covariance);
+  // The bias residual is the random walk over dt; the deltas correlate with it.
   const double gyro_walk = imu.gyro_random_walk * imu.gyro_random_walk * 0.5;
   const double accel_walk = imu.accel_random_walk * imu.accel_random_walk * 0.5;
   Eigen::Matrix<double, 6, 6> bias_block = Eigen::Matrix<double, 6, 6>::Zero();
   bias_block.diagonal() << gyro_walk, gyro_walk, gyro_walk, accel_walk, accel_walk, accel_walk;
-  EXPECT_LT((covariance.bottomRightCorner<6, 6>() - bias_block).cwiseAbs().maxCoeff(), 1e-20);
-  EXPECT_TRUE(covariance.block(0, 9, 9, 6).isZero(0.0));
+  EXPECT_LT((covariance.bottomRightCorner<6, 6>() - bias_block).cwiseAbs().maxCoeff(),
+            1e-12 * accel_walk);
+  EXPECT_GT((covariance.block<3, 3>(3, 12).cwiseAbs().maxCoeff()), 0.0);
+  EXPECT_TRUE(covariance.isApprox(covariance.transpose(), 1e-12));
 }
 
 std::string ConstructionError(const core::ImuSegment& segment, const core::ImuCalibration& imu) {
