@@ -57,11 +57,20 @@ void PriorFactorConfig::Validate() const {
   RequirePositive("accel_bias_sigma_m_s2", accel_bias_sigma_m_s2);
 }
 
+void TimeOffsetConfig::Validate() const {
+  core::RequireConfig(std::isfinite(initial_s) && std::abs(initial_s) <= 1.0, "initial_s",
+                      "must be within [-1, 1] s");
+  RequirePositive("prior_sigma_s", prior_sigma_s);
+}
+
 void FactorsConfig::Validate() const {
   core::ValidateSection("visual", visual);
   core::ValidateSection("imu", imu);
   core::ValidateSection("icp", icp);
   core::ValidateSection("priors", priors);
+  core::ValidateSection("time_offset", time_offset);
+  core::RequireConfig(!time_offset.enabled || imu.enabled, "time_offset.enabled",
+                      "needs imu.enabled: true");
 }
 
 void WindowConfig::Validate() const { RequireAtLeast("size", size, 2); }

@@ -146,11 +146,28 @@ struct PriorFactorConfig {
   void Validate() const;
 };
 
+// The camera-IMU time offset td (t_imu = t_camera - td) as one state of the window, shared
+// by every IMU factor (factors/imu_factor.h), with a Gaussian prior. Needs the IMU factors.
+struct TimeOffsetConfig {
+  bool enabled = false;
+  double initial_s = 0.0;       // prior mean and first estimate
+  double prior_sigma_s = 0.02;  // EuRoC-like rigs are synchronized to well under this
+
+  template <class V>
+  void Visit(V& v) {
+    v("enabled", enabled);
+    v("initial_s", initial_s);
+    v("prior_sigma_s", prior_sigma_s);
+  }
+  void Validate() const;
+};
+
 struct FactorsConfig {
   VisualFactorConfig visual;
   ImuFactorConfig imu;
   RelativePoseFactorConfig icp;
   PriorFactorConfig priors;
+  TimeOffsetConfig time_offset;
 
   template <class V>
   void Visit(V& v) {
@@ -158,6 +175,7 @@ struct FactorsConfig {
     v("imu", imu);
     v("icp", icp);
     v("priors", priors);
+    v("time_offset", time_offset);
   }
   void Validate() const;
 };

@@ -46,6 +46,7 @@ class BatchSmoother {
   std::vector<KeyframeState> Keyframes() const { return graph_.Keyframes(); }
   std::vector<LandmarkState> Landmarks() const { return graph_.Landmarks(); }
   const HealthCounters& counters() const { return graph_.counters(); }
+  double time_offset_s() const { return graph_.time_offset_s(); }
   FactorCounts factor_counts() const { return graph_.graph().Counts(); }
   KeyframeGraph& graph() { return graph_; }
 

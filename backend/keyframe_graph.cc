@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/time.h"
 #include "factors/imu_factor.h"
 #include "factors/marginalization.h"
 #include "factors/prior_factors.h"
@@ -96,6 +97,7 @@ std::unique_ptr<factors::MarginalizationPrior> AnchorAtFrozenValues(
 KeyframeGraph::KeyframeGraph(const BackendConfig& config, const core::StereoRigCalibration& rig)
     : config_(config), rig_(rig) {
   config_.Validate();
+  time_offset_[0] = config_.factors.time_offset.initial_s;
   if (config_.factors.visual.enabled) {
     cameras_.reserve(2);  // factors keep pointers into it
     cameras_.emplace_back(rig.left);
@@ -120,6 +122,8 @@ std::string KeyframeGraph::AddKeyframe(const KeyframeInput& input,
   keyframe.state.t_ns = input.t_ns;
   keyframe.imu = std::move(imu);
   AddStateBlocks(&keyframe.state);
+  if (uses_time_offset() && !time_offset_in_problem_) AddTimeOffsetBlock();
+  keyframe.imu_time_offset_s = core::NsToSeconds(input.imu_time_offset_ns);
   if (imu_factor != nullptr) AddImuFactor(previous, &keyframe, std::move(imu_factor));
   AddPriors(&keyframe, previous == nullptr);
   if (config_.factors.visual.enabled) {
@@ -136,7 +140,9 @@ std::unique_ptr<factors::ImuPreintegration> KeyframeGraph::Preintegrate(
     std::unique_ptr<ceres::CostFunction>* factor) {
   if (!uses_imu() || !input.imu.has_value() || previous == nullptr) return nullptr;
   const core::ImuSegment& segment = *input.imu;
-  if (segment.t0_ns != previous->state.t_ns || segment.t1_ns != input.t_ns) {
+  const int64_t offset_ns = uses_time_offset() ? input.imu_time_offset_ns : 0;
+  if (segment.t0_ns != previous->state.t_ns - offset_ns ||
+      segment.t1_ns != input.t_ns - offset_ns) {
     ++counters_.rejected_imu_segments;
     return nullptr;
   }
@@ -144,7 +150,7 @@ std::unique_ptr<factors::ImuPreintegration> KeyframeGraph::Preintegrate(
     auto preintegration = std::make_unique<factors::ImuPreintegration>(
         segment, rig_.imu, config_.factors.imu.preintegration, previous->state.gyro_bias_vector(),
         previous->state.accel_bias_vector());
-    factor->reset(factors::ImuFactor::Create(*preintegration));
+    *factor = ImuCost(*preintegration, core::NsToSeconds(offset_ns));
     return preintegration;
   } catch (const core::DegenerateInputError&) {
     // Unusable samples, or a covariance that is not positive definite.
@@ -211,14 +217,33 @@ void KeyframeGraph::AddPriors(KeyframeRecord* keyframe, bool first) {
   }
 }
 
+std::unique_ptr<ceres::CostFunction> KeyframeGraph::ImuCost(const factors::ImuPreintegration& imu,
+                                                            double time_offset_s) const {
+  return std::unique_ptr<ceres::CostFunction>(
+      uses_time_offset() ? factors::ImuFactor::CreateWithTimeOffset(imu, time_offset_s)
+                         : factors::ImuFactor::Create(imu));
+}
+
+void KeyframeGraph::AddTimeOffsetBlock() {
+  graph_.AddVectorBlock(time_offset_.data(), 1);
+  const TimeOffsetConfig& td = config_.factors.time_offset;
+  graph_.AddFactor(FactorSource::kPrior,
+                   std::unique_ptr<ceres::CostFunction>(
+                       factors::ScalarPriorFactor::Create(td.initial_s, td.prior_sigma_s)),
+                   nullptr, {time_offset_.data()});
+  time_offset_in_problem_ = true;
+}
+
 void KeyframeGraph::AddImuFactor(KeyframeRecord* previous, KeyframeRecord* keyframe,
                                  std::unique_ptr<ceres::CostFunction> factor) {
   KeyframeState& i = previous->state;
   KeyframeState& j = keyframe->state;
-  keyframe->imu_factor =
-      graph_.AddFactor(FactorSource::kImu, std::move(factor), MakeLossPtr(config_.factors.imu.loss),
-                       {i.pose.data(), i.velocity.data(), i.gyro_bias.data(), i.accel_bias.data(),
-                        j.pose.data(), j.velocity.data(), j.gyro_bias.data(), j.accel_bias.data()});
+  std::vector<double*> blocks = {i.pose.data(),       i.velocity.data(),  i.gyro_bias.data(),
+                                 i.accel_bias.data(), j.pose.data(),      j.velocity.data(),
+                                 j.gyro_bias.data(),  j.accel_bias.data()};
+  if (uses_time_offset()) blocks.push_back(time_offset_.data());
+  keyframe->imu_factor = graph_.AddFactor(FactorSource::kImu, std::move(factor),
+                                          MakeLossPtr(config_.factors.imu.loss), blocks);
 }
 
 void KeyframeGraph::AddNewLandmarks(const KeyframeInput& input, KeyframeRecord* keyframe) {
@@ -589,9 +614,8 @@ void KeyframeGraph::ReintegrateImu() {
     if (!keyframe.imu->NeedsReintegration(gyro_bias, accel_bias)) continue;
     keyframe.imu->Reintegrate(gyro_bias, accel_bias);
     try {
-      graph_.ReplaceCostFunction(
-          *keyframe.imu_factor,
-          std::unique_ptr<ceres::CostFunction>(factors::ImuFactor::Create(*keyframe.imu)));
+      graph_.ReplaceCostFunction(*keyframe.imu_factor,
+                                 ImuCost(*keyframe.imu, keyframe.imu_time_offset_s));
       ++counters_.imu_reintegrations;
     } catch (const core::DegenerateInputError&) {
       // The old factor stays: its first-order bias correction is still a valid model.
@@ -612,6 +636,7 @@ KeyframeGraph::Snapshot KeyframeGraph::TakeSnapshot() {
     save(s.accel_bias.data(), 3);
   }
   for (auto& [id, landmark] : landmarks_) save(landmark.state.p_world.data(), 3);
+  save(time_offset_.data(), 1);
   return snapshot;
 }
 

@@ -13,6 +13,9 @@
 //   factors/reprojection_factor.h with analytic Jacobians). A landmark becomes a state once
 //   visual.min_observing_keyframes keyframes see it (its earlier observations then get their
 //   factors too), and stops being one when removals bring it below.
+// - Time offset (factors.time_offset.enabled): one 1-double block td shared by all IMU
+//   factors (their 9th block), with a prior at the first keyframe; the segments must span
+//   [previous t - td0, t - td0] for the td0 the input says they were cut with.
 // - Relative poses: one factor per measurement between two keyframes in the graph; source
 //   "visual" when the measurement's source is "visual", else "icp".
 // Bad inputs are rejected one by one and counted (HealthCounters); they never throw.
@@ -108,6 +111,9 @@ class KeyframeGraph {
   const HealthCounters& counters() const { return counters_; }
   const BackendConfig& config() const { return config_; }
   bool uses_imu() const { return config_.factors.imu.enabled; }
+  bool uses_time_offset() const { return uses_imu() && config_.factors.time_offset.enabled; }
+  // The camera-IMU time offset estimate td [s] (the prior's mean until it is a state).
+  double time_offset_s() const { return time_offset_[0]; }
 
   // The state blocks of a keyframe in the problem (pose first).
   std::vector<double*> KeyframeBlocks(int64_t t_ns);
@@ -131,6 +137,7 @@ class KeyframeGraph {
     KeyframeState state;
     // Segment from the previous keyframe, when linked by an IMU factor.
     std::unique_ptr<factors::ImuPreintegration> imu;
+    double imu_time_offset_s = 0.0;  // td0 the segment was cut with
     std::optional<FactorId> imu_factor;
     std::vector<uint64_t> observed;  // landmarks observed here
     std::vector<uint64_t> anchored;  // landmarks introduced here
@@ -147,6 +154,10 @@ class KeyframeGraph {
   void AddPriors(KeyframeRecord* keyframe, bool first);
   void AddImuFactor(KeyframeRecord* previous, KeyframeRecord* keyframe,
                     std::unique_ptr<ceres::CostFunction> factor);
+  // The IMU factor's cost of a preintegration (with the time-offset block when used).
+  std::unique_ptr<ceres::CostFunction> ImuCost(const factors::ImuPreintegration& imu,
+                                               double time_offset_s) const;
+  void AddTimeOffsetBlock();
   void AddNewLandmarks(const KeyframeInput& input, KeyframeRecord* keyframe);
   void AddObservations(const KeyframeInput& input, KeyframeRecord* keyframe);
   void AddRelativePoses(const KeyframeInput& input);
@@ -181,6 +192,8 @@ class KeyframeGraph {
   std::unordered_map<uint64_t, RetiredLandmark> retired_;
   int64_t removals_ = 0;
   HealthCounters counters_;
+  std::array<double, 1> time_offset_{};  // td [s]; a state once the first keyframe is added
+  bool time_offset_in_problem_ = false;
 };
 
 }  // namespace perch::backend

@@ -13,9 +13,11 @@ namespace perch::backend {
 
 struct KeyframeInput {
   int64_t t_ns = 0;
-  // IMU samples from the previous keyframe's time to t_ns (absent for the first keyframe
+  // IMU samples from the previous keyframe's time to t_ns, both minus imu_time_offset_ns
+  // (the camera-IMU time offset estimate they were cut with; absent for the first keyframe
   // or without IMU).
   std::optional<core::ImuSegment> imu;
+  int64_t imu_time_offset_ns = 0;
   // Observations at this keyframe (observations.t_ns must equal t_ns).
   core::KeyframeObservations observations;
   // Landmarks first seen here; their observations are in `observations`.

@@ -67,6 +67,8 @@ class SlidingWindowSmoother {
   std::optional<core::Matrix6d> PoseCovariance(int64_t t_ns) { return graph_.PoseCovariance(t_ns); }
 
   const HealthCounters& counters() const { return graph_.counters(); }
+  // The camera-IMU time offset estimate [s] (backend.factors.time_offset).
+  double time_offset_s() const { return graph_.time_offset_s(); }
   FactorCounts factor_counts() const { return graph_.graph().Counts(); }
   void SetSourceEnabled(FactorSource source, bool enabled) {
     graph_.SetSourceEnabled(source, enabled);

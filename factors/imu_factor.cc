@@ -68,6 +68,14 @@ ceres::CostFunction* ImuFactor::CreateCostFunction(const ImuFactor& factor) {
   return new ImuCostFunction(factor);
 }
 
+ceres::CostFunction* ImuFactor::CreateWithTimeOffset(const ImuPreintegration& preintegration,
+                                                     double time_offset_s) {
+  const ImuFactor plain = FromPreintegration(preintegration);
+  return new ceres::AutoDiffCostFunction<ImuFactor, kResidualSize, 7, 3, 3, 3, 7, 3, 3, 3, 1>(
+      new ImuFactor(plain.preintegrated(), plain.sqrt_information(), plain.T_body_imu(),
+                    plain.g_world(), time_offset_s));
+}
+
 // Jacobians of the raw residual (imu_factor.h) with the world-frame left rotation
 // perturbation theta (R <- Exp(theta) R, carried over to the IMU frame unchanged), with
 // A = R_i^T of the IMU frames, u_v = v_j - v_i - g dt, u_p = p_j - p_i - v_i dt - g dt^2/2,

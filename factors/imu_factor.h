@@ -22,6 +22,16 @@
 // r_rot is the right-perturbation error of the preintegration covariance (true
 // dR = dR_hat Exp(dtheta)), so the 9x9 block whitens it consistently.
 //
+// Camera-IMU time offset (optional 9th block, td [1] in seconds, t_imu = t_camera - td; Li
+// and Mourikis, IJRR 2014; VINS-Fusion's td): the keyframe states are the body at the IMU
+// times t_k - td, and the segment was cut at t_k - td0 (time_offset_linearization_s). When td
+// moves by d = td - td0 both ends move by -d, which changes the deltas to first order in d
+// (omega, f the bias-corrected rates and specific forces at the ends, at bg_i and ba_i):
+//   dR' = Exp(omega_0 d) dR Exp(-omega_1 d),
+//   dv' = dv + d (omega_0 x dv + f_0 - dR f_1),
+//   dp' = dp + d (omega_0 x dp - dv + f_0 dt),
+// the covariance unchanged. CreateWithTimeOffset gives the autodiff cost with that block.
+//
 // The first-order bias correction holds near the preintegration's linearization point;
 // the caller re-integrates (ImuPreintegration::NeedsReintegration / Reintegrate) and
 // rebuilds the factor when the estimate moves farther. Evaluation returns false when
@@ -45,11 +55,13 @@ class ImuFactor {
   static constexpr int kResidualSize = 15;
 
   ImuFactor(const PreintegratedImu& preintegrated, const Matrix15d& sqrt_information,
-            const core::SE3d& T_body_imu, const Eigen::Vector3d& g_world)
+            const core::SE3d& T_body_imu, const Eigen::Vector3d& g_world,
+            double time_offset_linearization_s = 0.0)
       : preintegrated_(preintegrated),
         sqrt_information_(sqrt_information),
         T_body_imu_(T_body_imu),
-        g_world_(g_world) {}
+        g_world_(g_world),
+        time_offset_linearization_s_(time_offset_linearization_s) {}
 
   // The factor of a preintegration, whitened by FactorCovariance(). Throws
   // DegenerateInputError when that covariance is not positive definite.
@@ -60,11 +72,21 @@ class ImuFactor {
   static ceres::CostFunction* Create(const ImuPreintegration& preintegration) {
     return CreateCostFunction(FromPreintegration(preintegration));
   }
+  // The autodiff cost with the time-offset block (header comment), the segment having been
+  // cut at the keyframe times minus time_offset_s.
+  static ceres::CostFunction* CreateWithTimeOffset(const ImuPreintegration& preintegration,
+                                                   double time_offset_s);
 
   // The residual before whitening; false when it cannot be evaluated.
   template <typename T>
   bool RawResidual(const T* pose_i, const T* v_i, const T* bg_i, const T* ba_i, const T* pose_j,
                    const T* v_j, const T* bg_j, const T* ba_j, Eigen::Matrix<T, 15, 1>* raw) const;
+
+  // The same with the time offset `td` [1] (seconds).
+  template <typename T>
+  bool RawResidualWithTimeOffset(const T* pose_i, const T* v_i, const T* bg_i, const T* ba_i,
+                                 const T* pose_j, const T* v_j, const T* bg_j, const T* ba_j,
+                                 const T* td, Eigen::Matrix<T, 15, 1>* raw) const;
 
   template <typename T>
   bool operator()(const T* pose_i, const T* v_i, const T* bg_i, const T* ba_i, const T* pose_j,
@@ -75,17 +97,37 @@ class ImuFactor {
     whitened = Whiten(sqrt_information_, raw);
     return true;
   }
+  template <typename T>
+  bool operator()(const T* pose_i, const T* v_i, const T* bg_i, const T* ba_i, const T* pose_j,
+                  const T* v_j, const T* bg_j, const T* ba_j, const T* td, T* residuals) const {
+    Eigen::Matrix<T, 15, 1> raw;
+    if (!RawResidualWithTimeOffset(pose_i, v_i, bg_i, ba_i, pose_j, v_j, bg_j, ba_j, td, &raw)) {
+      return false;
+    }
+    Eigen::Map<Eigen::Matrix<T, 15, 1>> whitened(residuals);
+    whitened = Whiten(sqrt_information_, raw);
+    return true;
+  }
 
   const PreintegratedImu& preintegrated() const { return preintegrated_; }
   const Matrix15d& sqrt_information() const { return sqrt_information_; }
   const core::SE3d& T_body_imu() const { return T_body_imu_; }
   const Eigen::Vector3d& g_world() const { return g_world_; }
+  double time_offset_linearization_s() const { return time_offset_linearization_s_; }
 
  private:
+  // The residual for given (bias-corrected, time-shifted) deltas.
+  template <typename T>
+  bool Residual(const T* pose_i, const T* v_i, const T* bg_i, const T* ba_i, const T* pose_j,
+                const T* v_j, const T* bg_j, const T* ba_j, const Eigen::Quaternion<T>& dR,
+                const Eigen::Matrix<T, 3, 1>& dv, const Eigen::Matrix<T, 3, 1>& dp,
+                Eigen::Matrix<T, 15, 1>* raw) const;
+
   PreintegratedImu preintegrated_;
   Matrix15d sqrt_information_;
   core::SE3d T_body_imu_;
   Eigen::Vector3d g_world_;
+  double time_offset_linearization_s_ = 0.0;
 };
 
 // ImuFactor's residual with analytic Jacobians: the same values as autodiff of
@@ -112,6 +154,45 @@ bool ImuFactor::RawResidual(const T* pose_i, const T* v_i, const T* bg_i, const 
                             const T* pose_j, const T* v_j, const T* bg_j, const T* ba_j,
                             Eigen::Matrix<T, 15, 1>* raw) const {
   using Vector3T = Eigen::Matrix<T, 3, 1>;
+  const Eigen::Map<const Vector3T> b_g_i(bg_i);
+  const Eigen::Map<const Vector3T> b_a_i(ba_i);
+  return Residual(pose_i, v_i, bg_i, ba_i, pose_j, v_j, bg_j, ba_j,
+                  preintegrated_.CorrectedDeltaRotation(Vector3T(b_g_i)),
+                  preintegrated_.CorrectedDeltaVelocity(Vector3T(b_g_i), Vector3T(b_a_i)),
+                  preintegrated_.CorrectedDeltaPosition(Vector3T(b_g_i), Vector3T(b_a_i)), raw);
+}
+
+template <typename T>
+bool ImuFactor::RawResidualWithTimeOffset(const T* pose_i, const T* v_i, const T* bg_i,
+                                          const T* ba_i, const T* pose_j, const T* v_j,
+                                          const T* bg_j, const T* ba_j, const T* td,
+                                          Eigen::Matrix<T, 15, 1>* raw) const {
+  using Vector3T = Eigen::Matrix<T, 3, 1>;
+  const PreintegratedImu& m = preintegrated_;
+  const Vector3T b_g = Eigen::Map<const Vector3T>(bg_i);
+  const Vector3T b_a = Eigen::Map<const Vector3T>(ba_i);
+  const T d = td[0] - T(time_offset_linearization_s_);
+  const Vector3T omega_0 = m.gyro_start.cast<T>() - b_g;
+  const Vector3T omega_1 = m.gyro_end.cast<T>() - b_g;
+  const Vector3T f_0 = m.accel_start.cast<T>() - b_a;
+  const Vector3T f_1 = m.accel_end.cast<T>() - b_a;
+  const Eigen::Quaternion<T> dR = m.CorrectedDeltaRotation(b_g);
+  const Vector3T dv = m.CorrectedDeltaVelocity(b_g, b_a);
+  const Vector3T dp = m.CorrectedDeltaPosition(b_g, b_a);
+  const Eigen::Quaternion<T> dR_shifted =
+      core::ExpSO3(Vector3T(omega_0 * d)) * dR * core::ExpSO3(Vector3T(-omega_1 * d));
+  const Vector3T dv_shifted = dv + d * Vector3T(omega_0.cross(dv) + f_0 - dR * f_1);
+  const Vector3T dp_shifted = dp + d * Vector3T(omega_0.cross(dp) - dv + f_0 * T(m.dt_s));
+  return Residual(pose_i, v_i, bg_i, ba_i, pose_j, v_j, bg_j, ba_j, dR_shifted, dv_shifted,
+                  dp_shifted, raw);
+}
+
+template <typename T>
+bool ImuFactor::Residual(const T* pose_i, const T* v_i, const T* bg_i, const T* ba_i,
+                         const T* pose_j, const T* v_j, const T* bg_j, const T* ba_j,
+                         const Eigen::Quaternion<T>& dR, const Eigen::Matrix<T, 3, 1>& dv,
+                         const Eigen::Matrix<T, 3, 1>& dp, Eigen::Matrix<T, 15, 1>* raw) const {
+  using Vector3T = Eigen::Matrix<T, 3, 1>;
   using QuaternionT = Eigen::Quaternion<T>;
   const double dt = preintegrated_.dt_s;
   if (!(dt > 0.0)) return false;
@@ -137,14 +218,10 @@ bool ImuFactor::RawResidual(const T* pose_i, const T* v_i, const T* bg_i, const 
   const QuaternionT q_i_inv = q_i.conjugate();
   const Eigen::Vector3d g_dt = g_world_ * dt;
   const Eigen::Vector3d g_dt2_half = g_world_ * (0.5 * dt * dt);
-  const QuaternionT dR = preintegrated_.CorrectedDeltaRotation(Vector3T(b_g_i));
   raw->template segment<3>(0) = core::LogSO3(QuaternionT(dR.conjugate() * q_i_inv * q_j));
-  raw->template segment<3>(3) =
-      q_i_inv * Vector3T(vel_j - vel_i - g_dt.cast<T>()) -
-      preintegrated_.CorrectedDeltaVelocity(Vector3T(b_g_i), Vector3T(b_a_i));
+  raw->template segment<3>(3) = q_i_inv * Vector3T(vel_j - vel_i - g_dt.cast<T>()) - dv;
   raw->template segment<3>(6) =
-      q_i_inv * Vector3T(p_j - p_i - vel_i * dt - g_dt2_half.cast<T>()) -
-      preintegrated_.CorrectedDeltaPosition(Vector3T(b_g_i), Vector3T(b_a_i));
+      q_i_inv * Vector3T(p_j - p_i - vel_i * dt - g_dt2_half.cast<T>()) - dp;
   raw->template segment<3>(9) = b_g_j - b_g_i;
   raw->template segment<3>(12) = Eigen::Map<const Vector3T>(ba_j) - b_a_i;
 

@@ -118,6 +118,8 @@ void ImuPreintegration::Integrate(const Eigen::Vector3d& gyro_bias,
   out.accel_bias = accel_bias;
   out.gyro_start = samples.front().gyro;
   out.gyro_end = samples.back().gyro;
+  out.accel_start = samples.front().accel;
+  out.accel_end = samples.back().accel;
 
   Eigen::Matrix3d dR = Eigen::Matrix3d::Identity();
   Eigen::Vector3d dv = Eigen::Vector3d::Zero();

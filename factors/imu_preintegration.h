@@ -88,9 +88,12 @@ struct PreintegratedImu {
   Eigen::Matrix3d d_pos_d_bg = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d d_pos_d_ba = Eigen::Matrix3d::Zero();
   Matrix15d covariance = Matrix15d::Zero();  // [dtheta, dv, dp, beta_g, beta_a]
-  // Measured rates (bias not removed) at t0 and t1, for the lever arm of T_body_imu.
+  // Measured rates and specific forces (bias not removed) at t0 and t1, for the lever arm of
+  // T_body_imu and the time-offset correction (factors/imu_factor.h).
   Eigen::Vector3d gyro_start = Eigen::Vector3d::Zero();
   Eigen::Vector3d gyro_end = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_start = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_end = Eigen::Vector3d::Zero();
 
   // The first-order bias-corrected deltas; T is double or ceres::Jet (the double matrices
   // multiply Jets directly, which is half the work of converting them to Jets).

@@ -71,4 +71,25 @@ class Vector3PriorFactor {
   Eigen::Matrix3d sqrt_information_;
 };
 
+// r = (x - prior) / sigma on a 1-double block (e.g. the camera-IMU time offset).
+class ScalarPriorFactor {
+ public:
+  ScalarPriorFactor(double prior, double sigma) : prior_(prior), sigma_(sigma) {}
+
+  static ceres::CostFunction* Create(double prior, double sigma) {
+    return new ceres::AutoDiffCostFunction<ScalarPriorFactor, 1, 1>(
+        new ScalarPriorFactor(prior, sigma));
+  }
+
+  template <typename T>
+  bool operator()(const T* x, T* residual) const {
+    residual[0] = (x[0] - T(prior_)) / T(sigma_);
+    return true;
+  }
+
+ private:
+  double prior_;
+  double sigma_;
+};
+
 }  // namespace perch::factors

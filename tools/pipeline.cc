@@ -13,6 +13,7 @@
 #include "core/stereo_rectifier.h"
 #include "core/stopwatch.h"
 #include "core/time.h"
+#include "factors/imu_preintegration.h"
 #include "mapping/dense_stereo.h"
 
 namespace perch::tools {
@@ -55,6 +56,7 @@ std::optional<core::SE3d> NewestKeyframePose(const frontend::VisualFrontend& fro
 // The window of an IMU pipeline before its visual-inertial start: visual factors only.
 backend::BackendConfig VisualStartConfig(backend::BackendConfig config) {
   config.factors.imu.enabled = false;
+  config.factors.time_offset.enabled = false;
   return config;
 }
 
@@ -86,6 +88,9 @@ Pipeline::Pipeline(const PipelineConfig& config, const core::StereoRigCalibratio
       inertial ? VisualStartConfig(config_.backend) : config_.backend,
       RectifiedRig(rig, *rectifier_));
   initialization_.done = !inertial;
+  if (config_.backend.factors.time_offset.enabled) {
+    time_offset_ns_ = core::SecondsToNs(config_.backend.factors.time_offset.initial_s);
+  }
 }
 
 Pipeline::~Pipeline() = default;
@@ -181,7 +186,7 @@ void Pipeline::StartInertial(const backend::InertialStart& start) {
         keyframe.t_ns, T_world_visual * keyframe.T_world_cam * T_body_cam_.inverse());
   }
   frontend_.UpdateFromBackend(update);
-  gyro_bias_ = window_->Latest().gyro_bias_vector();
+  newest_state_ = window_->Latest();
 
   initialization_.done = true;
   initialization_.mode = start.mode;
@@ -199,7 +204,8 @@ std::optional<Eigen::Quaterniond> Pipeline::GyroRotation(int64_t t0_ns, int64_t 
   } catch (const core::DegenerateInputError&) {
     return std::nullopt;
   }
-  const Eigen::Vector3d& gyro_bias = gyro_bias_;
+  const Eigen::Vector3d gyro_bias =
+      newest_state_ ? newest_state_->gyro_bias_vector() : Eigen::Vector3d::Zero();
   Eigen::Quaterniond q_imu = Eigen::Quaterniond::Identity();
   for (size_t i = 1; i < segment.samples.size(); ++i) {
     const core::ImuSample& a = segment.samples[i - 1];
@@ -229,7 +235,8 @@ void Pipeline::ProcessFrame(int64_t t_ns, const frontend::StereoImages& images) 
   input.t_ns = t_ns;
   input.stereo = &rectified;
   if (config_.run.gyro_rotation_prior && last_frame_t_ns_) {
-    input.gyro_rotation_prior = GyroRotation(*last_frame_t_ns_, t_ns);
+    input.gyro_rotation_prior =
+        GyroRotation(*last_frame_t_ns_ - time_offset_ns_, t_ns - time_offset_ns_);
     if (!input.gyro_rotation_prior) ++counters_.frames_without_gyro_prior;
   }
   const Clock::time_point start = Clock::now();
@@ -245,9 +252,21 @@ void Pipeline::ProcessFrame(int64_t t_ns, const frontend::StereoImages& images) 
   ++counters_.frames;
   ++counters_.tracking_status[frontend::TrackingStatusName(result.status)];
   last_frame_t_ns_ = t_ns;
-  frames_.push_back({t_ns, result.T_world_body});
+  std::string pose_source = "visual";
+  if (result.status == frontend::TrackingStatus::kLost ||
+      result.status == frontend::TrackingStatus::kReinitialized) {
+    ++counters_.frames_without_visual_pose;
+    pose_source = "none";
+    if (const std::optional<core::SE3d> pose = DeadReckon(t_ns)) {
+      ++counters_.frames_dead_reckoned;
+      dead_reckoned_frames_.push_back({t_ns, *pose});
+      pose_source = "imu";
+    }
+  } else {
+    frames_.push_back({t_ns, result.T_world_body});
+  }
   frame_log_.push_back(
-      {t_ns, frontend::TrackingStatusName(result.status),
+      {t_ns, frontend::TrackingStatusName(result.status), pose_source,
        result.is_keyframe ? frontend::KeyframeReasonName(frontend_.last_keyframe_reason()) : "none",
        result.counters, frontend_ms});
   if (result.is_keyframe && result.observations) AddKeyframe(result, rectified);
@@ -278,7 +297,9 @@ void Pipeline::AddKeyframe(const frontend::FrameResult& result,
   input.T_world_body_guess = correction * result.T_world_body;
   if (config_.backend.factors.imu.enabled && last_keyframe_t_ns_) {
     try {
-      input.imu = core::CutImuSegment(imu_, *last_keyframe_t_ns_, result.t_ns);
+      input.imu = core::CutImuSegment(imu_, *last_keyframe_t_ns_ - time_offset_ns_,
+                                      result.t_ns - time_offset_ns_);
+      input.imu_time_offset_ns = time_offset_ns_;
     } catch (const core::DegenerateInputError&) {
       ++counters_.keyframes_without_imu_segment;
     }
@@ -327,7 +348,8 @@ Pipeline::KeyframeJob Pipeline::RunKeyframeJob(backend::KeyframeInput input,
   if (icp_ && job.report.marginalized) {
     icp_->SetFinalPose(job.report.marginalized->t_ns, job.report.marginalized->T_world_body());
   }
-  if (!window_->empty()) job.gyro_bias = window_->Latest().gyro_bias_vector();
+  if (!window_->empty()) job.newest = window_->Latest();
+  job.time_offset_s = window_->time_offset_s();
   job.timings.emplace_back("backend", MsSince(start));
   return job;
 }
@@ -375,7 +397,10 @@ void Pipeline::ApplyKeyframeJob(KeyframeJob job) {
     RecordEstimate(*job.report.marginalized);
     visual_inputs_.erase(job.report.marginalized->t_ns);
   }
-  gyro_bias_ = job.gyro_bias;
+  if (job.newest) newest_state_ = job.newest;
+  if (config_.backend.factors.time_offset.enabled && initialization_.done) {
+    time_offset_ns_ = core::SecondsToNs(job.time_offset_s);
+  }
   if (!job.report.accepted) {
     counters_.backend_rejections.push_back(std::to_string(job.input.t_ns) + ": " +
                                            job.report.rejection_reason);
@@ -399,6 +424,25 @@ void Pipeline::JoinKeyframeJob() {
   ApplyKeyframeJob(std::move(job));
 }
 
+std::optional<core::SE3d> Pipeline::DeadReckon(int64_t t_ns) const {
+  if (!config_.backend.factors.imu.enabled || !initialization_.done || !newest_state_ ||
+      t_ns <= newest_state_->t_ns) {
+    return std::nullopt;
+  }
+  try {
+    const factors::ImuPreintegration preintegration(
+        core::CutImuSegment(imu_, newest_state_->t_ns - time_offset_ns_, t_ns - time_offset_ns_),
+        rig_.imu, config_.backend.factors.imu.preintegration, newest_state_->gyro_bias_vector(),
+        newest_state_->accel_bias_vector());
+    return preintegration
+        .Predict({newest_state_->T_world_body(), newest_state_->v_world()},
+                 newest_state_->gyro_bias_vector(), newest_state_->accel_bias_vector())
+        .T_world_body;
+  } catch (const core::DegenerateInputError&) {
+    return std::nullopt;  // the IMU does not cover the interval
+  }
+}
+
 void Pipeline::RecordEstimate(const backend::KeyframeState& state) {
   estimates_[state.t_ns] = state;
 }
@@ -406,9 +450,18 @@ void Pipeline::RecordEstimate(const backend::KeyframeState& state) {
 void Pipeline::Finish() {
   JoinKeyframeJob();
   for (const backend::KeyframeState& k : window_->WindowKeyframes()) RecordEstimate(k);
+  if (config_.backend.factors.time_offset.enabled && initialization_.done) {
+    time_offset_ns_ = core::SecondsToNs(window_->time_offset_s());
+  }
   if (config_.backend.batch.enabled) RunBatch();
+  // Outputs in the IMU's clock (the header comment).
   keyframes_.clear();
-  for (const auto& [t_ns, state] : estimates_) keyframes_.push_back({t_ns, state.T_world_body()});
+  for (const auto& [t_ns, state] : estimates_) {
+    keyframes_.push_back({t_ns - time_offset_ns_, state.T_world_body()});
+  }
+  for (core::Trajectory* trajectory : {&frames_, &dead_reckoned_frames_}) {
+    for (core::StampedPose& pose : *trajectory) pose.t_ns -= time_offset_ns_;
+  }
   if (config_.run.build_map) {
     std::map<int64_t, core::SE3d> T_world_cam;
     for (const auto& [t_ns, state] : estimates_)
@@ -429,6 +482,9 @@ void Pipeline::RunBatch() {
   batch_report_ = batch.Optimize();
   timings_.Add("batch smoothing", MsSince(start));
   if (!batch_report_->ok) return;  // keep the window's estimates
+  if (config_.backend.factors.time_offset.enabled) {
+    time_offset_ns_ = core::SecondsToNs(batch.time_offset_s());
+  }
 
   // Move each frame by the correction of the keyframe before it.
   std::map<int64_t, core::SE3d> correction;

@@ -16,6 +16,10 @@
 // the initialization's states, and every pose delivered so far (frames, finished
 // keyframes, the frontend's map) is moved into the world frame.
 //
+// Time offset (backend.factors.time_offset): IMU segments are cut at the keyframe stamps
+// minus the newest estimate of td, and every output is stamped in the IMU's clock, the
+// camera stamp minus the final estimate (the batch's, with batch smoothing).
+//
 // Trajectories: `frames` holds the frontend's pose of every frame as it was delivered
 // online; `keyframes` the smoother's final estimate of every keyframe (the window's at
 // marginalization, or the batch solution). With batch smoothing, frame poses are moved by
@@ -81,7 +85,9 @@ struct PipelineCounters {
   std::map<std::string, int64_t> tracking_status;   // frames per frontend::TrackingStatus name
   int64_t keyframes_without_imu_segment = 0;        // the IMU did not cover the interval
   int64_t frames_without_gyro_prior = 0;            // idem, between frames (gyro prior on)
-  std::vector<std::string> backend_rejections;      // "t_ns: reason" of dropped keyframes
+  int64_t frames_without_visual_pose = 0;       // lost or reinitialized: the pose is a prediction
+  int64_t frames_dead_reckoned = 0;             // of those, dead-reckoned with the IMU
+  std::vector<std::string> backend_rejections;  // "t_ns: reason" of dropped keyframes
   // Keyframes per frontend::IcpOutcome name; loop closures attempted as "loop_<name>".
   std::map<std::string, int64_t> icp_outcomes;
   // Dense stereo's residual gate (mapping/dense_stereo.h): keyframe pairs it applied to and
@@ -93,7 +99,10 @@ struct PipelineCounters {
 // One line of the run's per-frame log.
 struct FrameLog {
   int64_t t_ns = 0;
-  std::string status;           // frontend::TrackingStatus name
+  std::string status;  // frontend::TrackingStatus name
+  // "visual" (tracked), "imu" (no visual estimate, dead-reckoned from the window's newest
+  // keyframe) or "none" (no visual estimate and no IMU state to dead-reckon from).
+  std::string pose_source;
   std::string keyframe_reason;  // "none" for other frames
   frontend::FrameCounters counters;
   double frontend_ms = 0.0;
@@ -142,7 +151,10 @@ class Pipeline {
   void Finish();
 
   const PipelineConfig& config() const { return config_; }
+  // Frames with a visual estimate; frames without one are in dead_reckoned_frames() when the
+  // IMU could bridge them, never here.
   const core::Trajectory& frames() const { return frames_; }
+  const core::Trajectory& dead_reckoned_frames() const { return dead_reckoned_frames_; }
   const core::Trajectory& keyframes() const { return keyframes_; }
   // After Finish(): every keyframe's final state (velocity and biases stay at their
   // initial values in visual-only pipelines).
@@ -150,6 +162,9 @@ class Pipeline {
   const std::vector<FrameLog>& frame_log() const { return frame_log_; }
   const std::vector<IcpLog>& icp_log() const { return icp_log_; }
   const PipelineCounters& counters() const { return counters_; }
+  // The final camera-IMU time offset estimate [ns] the outputs are shifted by (0 without
+  // backend.factors.time_offset); valid after Finish().
+  int64_t time_offset_ns() const { return time_offset_ns_; }
   const backend::HealthCounters& window_health() const { return window_->counters(); }
   // The visual-only window's counters before the visual-inertial start (IMU pipelines).
   const std::optional<backend::HealthCounters>& visual_start_health() const {
@@ -185,8 +200,9 @@ class Pipeline {
     mapping::PointCloud gated_cam;
     int gated_points = -1;  // DenseStereoResult::num_points_gated
     std::vector<IcpLog> icp;
-    frontend::BackendUpdate update;  // when accepted
-    Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
+    frontend::BackendUpdate update;                       // when accepted
+    std::optional<backend::KeyframeState> newest;         // the window's newest keyframe after it
+    double time_offset_s = 0.0;                           // the window's estimate after it
     std::vector<std::pair<std::string, double>> timings;  // stage, ms
   };
   // Runs on the job thread (or inline with backend_lag_frames 0).
@@ -197,6 +213,9 @@ class Pipeline {
   void ApplyKeyframeJob(KeyframeJob job);
   void JoinKeyframeJob();
   void RecordEstimate(const backend::KeyframeState& state);
+  // The body pose at t_ns predicted with the IMU from the window's newest keyframe, when the
+  // visual-inertial window runs and the IMU covers the interval.
+  std::optional<core::SE3d> DeadReckon(int64_t t_ns) const;
   void RunBatch();
 
   PipelineConfig config_;
@@ -217,8 +236,12 @@ class Pipeline {
 
   std::future<KeyframeJob> pending_job_;
   int frames_since_job_ = 0;  // frames tracked while pending_job_ runs
-  // The newest window estimate's gyro bias, for the rotation prior (read without the job).
-  Eigen::Vector3d gyro_bias_ = Eigen::Vector3d::Zero();
+  // The newest window estimate, for the rotation prior's gyro bias and dead reckoning (read
+  // without the job).
+  std::optional<backend::KeyframeState> newest_state_;
+  // The newest estimate of the camera-IMU time offset (cuts the IMU segments); after
+  // Finish() the final one.
+  int64_t time_offset_ns_ = 0;
 
   std::optional<int64_t> last_frame_t_ns_;
   std::optional<int64_t> last_keyframe_t_ns_;            // last keyframe the window accepted
@@ -226,6 +249,7 @@ class Pipeline {
   std::map<int64_t, backend::KeyframeState> estimates_;  // final window estimate per keyframe
 
   core::Trajectory frames_;
+  core::Trajectory dead_reckoned_frames_;
   core::Trajectory keyframes_;
   std::vector<FrameLog> frame_log_;
   std::vector<IcpLog> icp_log_;

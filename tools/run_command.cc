@@ -2,7 +2,9 @@
 // (EuRoC layout) through the visual frontend (and the ICP frontend) and the sliding-window
 // smoother, optionally batch-smooths it, fuses the map and evaluates landing, and writes
 // into RUN_DIR:
-//   trajectory_frames.tum     every frame's pose (the frontend's, as delivered online)
+//   trajectory_frames.tum     every tracked frame's pose (the frontend's, as delivered
+//                             online); frames without a visual estimate are left out
+//   trajectory_frames_imu.tum those frames dead-reckoned with the IMU (when there are any)
 //   trajectory_keyframes.tum  every keyframe's final estimate
 //   keyframe_states.csv       every keyframe's final state: pose, velocity, biases
 //   frames.csv                per frame: tracking status, keyframe reason, feature counts,
@@ -73,6 +75,7 @@ struct RunOptions {
 };
 
 constexpr const char* kOutputs[] = {"trajectory_frames.tum",
+                                    "trajectory_frames_imu.tum",
                                     "trajectory_keyframes.tum",
                                     "keyframe_states.csv",
                                     "frames.csv",
@@ -150,14 +153,14 @@ core::AlignmentMode AlignmentFor(const std::string& gt_path, const core::Traject
 
 std::string FrameLogCsv(const std::vector<FrameLog>& log) {
   std::ostringstream out;
-  out << "#timestamp [ns],status,keyframe_reason,tracked_features,inlier_features,"
+  out << "#timestamp [ns],status,pose_source,keyframe_reason,tracked_features,inlier_features,"
          "new_landmarks,culled_landmarks,alignment_residual,alignment_iterations,frontend_ms\n";
   for (const FrameLog& f : log) {
     const frontend::FrameCounters& c = f.counters;
-    out << f.t_ns << ',' << f.status << ',' << f.keyframe_reason << ',' << c.tracked_features << ','
-        << c.inlier_features << ',' << c.new_landmarks << ',' << c.culled_landmarks << ','
-        << Fixed(c.alignment_residual, 3) << ',' << c.alignment_iterations << ','
-        << Fixed(f.frontend_ms, 3) << '\n';
+    out << f.t_ns << ',' << f.status << ',' << f.pose_source << ',' << f.keyframe_reason << ','
+        << c.tracked_features << ',' << c.inlier_features << ',' << c.new_landmarks << ','
+        << c.culled_landmarks << ',' << Fixed(c.alignment_residual, 3) << ','
+        << c.alignment_iterations << ',' << Fixed(f.frontend_ms, 3) << '\n';
   }
   return out.str();
 }
@@ -173,12 +176,14 @@ std::string PoseCsv(const core::SE3d& T) {
   return out.str();
 }
 
-std::string KeyframeStatesCsv(const std::map<int64_t, backend::KeyframeState>& states) {
+// Stamped in the IMU's clock, as the trajectories (tools/pipeline.h).
+std::string KeyframeStatesCsv(const std::map<int64_t, backend::KeyframeState>& states,
+                              int64_t time_offset_ns) {
   std::ostringstream out;
   out << "#timestamp [ns],tx,ty,tz,qx,qy,qz,qw,vx [m/s],vy,vz,bgx [rad/s],bgy,bgz,"
          "bax [m/s^2],bay,baz\n";
   for (const auto& [t_ns, state] : states) {
-    out << t_ns << ',' << PoseCsv(state.T_world_body());
+    out << t_ns - time_offset_ns << ',' << PoseCsv(state.T_world_body());
     for (const auto* block : {&state.velocity, &state.gyro_bias, &state.accel_bias}) {
       for (double value : *block) out << ',' << Fixed(value, 7);
     }
@@ -273,11 +278,14 @@ Json InitializationJson(const Pipeline& pipeline, const core::EurocDataset& data
                {"failed_attempts", init.failed_attempts},
                {"failures", init.failures}};
   if (init.done) {
-    const int64_t first_ns = pipeline.frames().front().t_ns;
+    const int64_t first_ns = pipeline.frame_log().front().t_ns;
     json["after_first_frame_s"] = core::NsToSeconds(init.t_ns - first_ns);
     json["keyframes"] = init.keyframes;
     json["tilt_deg"] = init.tilt_deg;
     json["truth"] = InitializationTruthJson(init.state, dataset);
+  }
+  if (pipeline.config().backend.factors.time_offset.enabled) {
+    json["time_offset_s"] = core::NsToSeconds(pipeline.time_offset_ns());
   }
   if (pipeline.visual_start_health()) {
     json["visual_start_health"] = HealthJson(*pipeline.visual_start_health());
@@ -327,6 +335,8 @@ Json ReportJson(const RunOptions& options, const Pipeline& pipeline, const RunSu
         {"tracking_status", c.tracking_status},
         {"keyframes_without_imu_segment", c.keyframes_without_imu_segment},
         {"frames_without_gyro_prior", c.frames_without_gyro_prior},
+        {"frames_without_visual_pose", c.frames_without_visual_pose},
+        {"frames_dead_reckoned", c.frames_dead_reckoned},
         {"backend_rejections", c.backend_rejections},
         {"icp_outcomes", c.icp_outcomes},
         {"residual_gate_keyframes", c.residual_gate_keyframes},
@@ -390,6 +400,10 @@ std::string InitializationText(const Json& init) {
     out << "visual-inertial start never succeeded (" << init["failed_attempts"]
         << " failed attempts): the whole flight is visual-only\n";
   }
+  if (init.contains("time_offset_s")) {
+    out << "camera-IMU time offset: " << Fixed(1e3 * init["time_offset_s"].get<double>(), 3)
+        << " ms (outputs stamped in the IMU clock)\n";
+  }
   const Json& failures = init["failures"];
   for (size_t i = 0; i < failures.size() && i < 3; ++i) {
     out << "  attempt at " << failures[i].get<std::string>() << "\n";
@@ -405,7 +419,9 @@ std::string ReportText(const Json& report) {
       << "x real time; " << Fixed(report["wall_s"], 2) << " s with image decoding"
       << (report["images_preloaded"].get<bool>() ? ", done beforehand" : "") << ")\n\n";
   const Json& c = report["counters"];
-  out << "frames " << c["frames"] << ", keyframes " << c["keyframes"] << "; tracking:";
+  out << "frames " << c["frames"] << " (" << c["frames_without_visual_pose"]
+      << " without a visual pose, " << c["frames_dead_reckoned"]
+      << " of them dead-reckoned with the IMU), keyframes " << c["keyframes"] << "; tracking:";
   for (const auto& [status, n] : c["tracking_status"].items()) out << " " << status << " " << n;
   out << "; keyframe reasons:";
   for (const auto& [reason, n] : c["keyframe_reasons"].items()) out << " " << reason << " " << n;
@@ -504,15 +520,21 @@ int RunRun(const RunOptions& options) {
   run.flight_s = core::NsToSeconds(flight.frames.back().t_ns - flight.frames.front().t_ns);
 
   core::WriteTumTrajectory(out_dir / "trajectory_frames.tum", pipeline.frames());
+  if (!pipeline.dead_reckoned_frames().empty()) {
+    core::WriteTumTrajectory(out_dir / "trajectory_frames_imu.tum",
+                             pipeline.dead_reckoned_frames());
+  }
   core::WriteTumTrajectory(out_dir / "trajectory_keyframes.tum", pipeline.keyframes());
   core::WriteFileAtomic(out_dir / "keyframe_states.csv",
-                        KeyframeStatesCsv(pipeline.keyframe_states()));
+                        KeyframeStatesCsv(pipeline.keyframe_states(), pipeline.time_offset_ns()));
   core::WriteFileAtomic(out_dir / "frames.csv", FrameLogCsv(pipeline.frame_log()));
   if (config.icp.enabled) core::WriteFileAtomic(out_dir / "icp.csv", IcpLogCsv(pipeline.icp_log()));
   core::WriteFileAtomic(out_dir / "config.yaml", core::ConfigToYaml(config));
   Json metrics = Json::object();
   std::optional<core::AlignmentMode> alignment_mode;
-  if (dataset.has_ground_truth()) {
+  if (dataset.has_ground_truth() && pipeline.frames().empty()) {
+    std::cout << "no frame was tracked: nothing to evaluate\n";
+  } else if (dataset.has_ground_truth()) {
     EvalOptions eval;
     eval.gt_path = dataset.ground_truth_csv().string();
     eval.est_paths = {(out_dir / "trajectory_keyframes.tum").string(),

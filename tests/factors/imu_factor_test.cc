@@ -224,6 +224,79 @@ TEST(ImuFactorTest, AnalyticJacobiansEqualAutodiff) {
   }
 }
 
+// Keyframe states at the true IMU times kT0Ns, kT1Ns, camera stamps kTrueOffsetS later, the
+// segment cut at the stamps minus a wrong offset of 0: the time-offset factor at the true
+// offset explains the shift (to second order), without it the residual is large.
+constexpr double kTrueOffsetS = 0.004;
+
+ImuPreintegration PreintegrateShifted(const SyntheticMotion& motion, int64_t shift_ns) {
+  core::ImuCalibration imu;
+  imu.rate_hz = 1000.0;
+  imu.gyro_noise_density = 1.6968e-04;
+  imu.gyro_random_walk = 1.9393e-05;
+  imu.accel_noise_density = 2.0e-3;
+  imu.accel_random_walk = 3.0e-3;
+  imu.T_body_imu = kTBodyImu;
+  ImuPreintegrationConfig config;
+  config.gravity_m_s2 = test::kSyntheticGravity;
+  const int64_t t0 = kT0Ns + shift_ns;
+  const int64_t t1 = kT1Ns + shift_ns;
+  return ImuPreintegration({t0, t1, motion.ImuSamples(t0, t1, 1000.0, kTBodyImu, kBiases)}, imu,
+                           config, kBiases.gyro, kBiases.accel);
+}
+
+TEST(ImuFactorTest, TimeOffsetExplainsAShiftedSegment) {
+  const SyntheticMotion motion = SyntheticMotion::Figure8();
+  const ImuPreintegration shifted =
+      PreintegrateShifted(motion, static_cast<int64_t>(kTrueOffsetS * 1e9));
+  const ImuFactor factor(shifted.preintegrated(), Matrix15d::Identity(), kTBodyImu,
+                         SyntheticMotion::GravityWorld(), /*time_offset_linearization_s=*/0.0);
+  const KeyframeBlocks i = Blocks(TrueState(motion, kT0Ns), kBiases);
+  const KeyframeBlocks j = Blocks(TrueState(motion, kT1Ns), kBiases);
+  const auto residual = [&](double td) {
+    Vector15d raw;
+    EXPECT_TRUE(factor.RawResidualWithTimeOffset(i.pose.data(), i.v.data(), i.bg.data(),
+                                                 i.ba.data(), j.pose.data(), j.v.data(),
+                                                 j.bg.data(), j.ba.data(), &td, &raw));
+    return raw;
+  };
+  const Vector15d uncorrected = residual(0.0);
+  const Vector15d corrected = residual(kTrueOffsetS);
+  EXPECT_TRUE(uncorrected.isApprox(RawResidual(factor, i, j), 1e-12));
+  for (int block = 0; block < 3; ++block) {
+    EXPECT_GT(uncorrected.segment<3>(3 * block).norm(), 1e-3) << "block " << block;
+    EXPECT_LT(corrected.segment<3>(3 * block).norm(),
+              0.05 * uncorrected.segment<3>(3 * block).norm())
+        << "block " << block;
+  }
+}
+
+TEST(ImuFactorTest, TimeOffsetGradientCheckOnTheManifolds) {
+  const SyntheticMotion motion = SyntheticMotion::Figure8();
+  const ImuPreintegration shifted = PreintegrateShifted(motion, 2'000'000);
+  std::unique_ptr<ceres::CostFunction> cost(ImuFactor::CreateWithTimeOffset(shifted, 0.001));
+  EXPECT_EQ(cost->parameter_block_sizes(), (std::vector<int32_t>{7, 3, 3, 3, 7, 3, 3, 3, 1}));
+  const PoseManifold pose_manifold;
+  const std::vector<const ceres::Manifold*> manifolds = {&pose_manifold, nullptr,        nullptr,
+                                                         nullptr,        &pose_manifold, nullptr,
+                                                         nullptr,        nullptr,        nullptr};
+  ceres::NumericDiffOptions numeric_options;
+  numeric_options.ridders_relative_initial_step_size = 1e-3;
+  const ceres::GradientChecker checker(cost.get(), &manifolds, numeric_options);
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> offset(-0.01, 0.01);
+  for (int point = 0; point < 12; ++point) {
+    const KeyframeBlocks i = Blocks(Perturb(TrueState(motion, kT0Ns), rng), PerturbBiases(rng));
+    const KeyframeBlocks j = Blocks(Perturb(TrueState(motion, kT1Ns), rng), PerturbBiases(rng));
+    const double td = offset(rng);
+    std::vector<const double*> parameters = Pointers(i, j);
+    parameters.push_back(&td);
+    ceres::GradientChecker::ProbeResults results;
+    EXPECT_TRUE(checker.Probe(parameters.data(), 1e-7, &results))
+        << "point " << point << ": " << results.error_log;
+  }
+}
+
 TEST(ImuFactorTest, RecoversTheEndStateInASolve) {
   const SyntheticMotion motion = SyntheticMotion::Figure8();
   const ImuPreintegration preintegration = Preintegrate(motion, 1000.0);
