@@ -208,10 +208,11 @@ std::unique_ptr<Scene> MakeScene(Loss loss) {
 }
 
 // Ceres' Levenberg-Marquardt with the options perch's window used (no Jacobi scaling).
-double SolveWithCeres(Scene* scene, int max_iterations) {
+double SolveWithCeres(Scene* scene, int max_iterations, double initial_radius) {
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_QR;
   options.max_num_iterations = max_iterations;
+  options.initial_trust_region_radius = initial_radius;
   options.function_tolerance = 1e-4;
   options.jacobi_scaling = false;
   options.logging_type = ceres::SILENT;
@@ -240,19 +241,24 @@ double MaxStateDifference(const Scene& a, const Scene& b) {
 class WindowSolverLossTest : public ::testing::TestWithParam<Loss> {};
 
 TEST_P(WindowSolverLossTest, IteratesMatchCeresLevenbergMarquardt) {
-  for (const int iterations : {1, 2, 3, 8}) {
-    SCOPED_TRACE("max_iterations " + std::to_string(iterations));
-    const std::unique_ptr<Scene> ceres_scene = MakeScene(GetParam());
-    const std::unique_ptr<Scene> scene = MakeScene(GetParam());
-    const double ceres_cost = SolveWithCeres(ceres_scene.get(), iterations);
-    const SolveSummary summary =
-        SolveWindow(scene->problem.get(), scene->LandmarkBlocks(), {iterations, 1e-4});
-    ASSERT_TRUE(summary.usable) << summary.message;
-    EXPECT_LE(summary.iterations, iterations);
-    EXPECT_LT(summary.final_cost, summary.initial_cost);
-    EXPECT_NEAR(summary.final_cost, ceres_cost, 1e-9 * ceres_cost);
-    EXPECT_LT(MaxStateDifference(*scene, *ceres_scene), 1e-9);
-    EXPECT_EQ(scene->landmarks[0], ceres_scene->landmarks[0]);  // constant
+  // Ceres' default first radius, where the damping shapes the first steps, and perch's
+  // window default, close to Gauss-Newton.
+  for (const double radius : {1e4, 1e12}) {
+    for (const int iterations : {1, 2, 3, 8}) {
+      SCOPED_TRACE("radius " + std::to_string(radius) + ", max_iterations " +
+                   std::to_string(iterations));
+      const std::unique_ptr<Scene> ceres_scene = MakeScene(GetParam());
+      const std::unique_ptr<Scene> scene = MakeScene(GetParam());
+      const double ceres_cost = SolveWithCeres(ceres_scene.get(), iterations, radius);
+      const SolveSummary summary =
+          SolveWindow(scene->problem.get(), scene->LandmarkBlocks(), {iterations, 1e-4, radius});
+      ASSERT_TRUE(summary.usable) << summary.message;
+      EXPECT_LE(summary.iterations, iterations);
+      EXPECT_LT(summary.final_cost, summary.initial_cost);
+      EXPECT_NEAR(summary.final_cost, ceres_cost, 1e-9 * ceres_cost);
+      EXPECT_LT(MaxStateDifference(*scene, *ceres_scene), 1e-9);
+      EXPECT_EQ(scene->landmarks[0], ceres_scene->landmarks[0]);  // constant
+    }
   }
 }
 
