@@ -212,6 +212,37 @@ BodyState ImuPreintegration::Predict(const BodyState& state_t0, const Eigen::Vec
   return state_t1;
 }
 
+BodyState ImuPreintegration::PredictStart(const BodyState& state_t1,
+                                          const Eigen::Vector3d& gyro_bias,
+                                          const Eigen::Vector3d& accel_bias) const {
+  const PreintegratedImu& m = preintegrated_;
+  const core::SE3d& T_body_imu = imu_.T_body_imu;
+  Eigen::Quaterniond q_world_imu1;
+  Eigen::Vector3d p_world_imu1;
+  Eigen::Vector3d v_world_imu1;
+  ImuStateFromBody(T_body_imu, state_t1.T_world_body.quaternion(),
+                   state_t1.T_world_body.translation(), state_t1.v_world, m.gyro_end, gyro_bias,
+                   &q_world_imu1, &p_world_imu1, &v_world_imu1);
+  const Eigen::Vector3d g_world = gravity_world();
+  const double dt = m.dt_s;
+  // Predict's relations solved for the start.
+  const Eigen::Quaterniond q_world_imu0 =
+      (q_world_imu1 * m.CorrectedDeltaRotation(gyro_bias).conjugate()).normalized();
+  const Eigen::Vector3d v_world_imu0 =
+      v_world_imu1 - g_world * dt - q_world_imu0 * m.CorrectedDeltaVelocity(gyro_bias, accel_bias);
+  const Eigen::Vector3d p_world_imu0 =
+      p_world_imu1 - v_world_imu0 * dt - 0.5 * dt * dt * g_world -
+      q_world_imu0 * m.CorrectedDeltaPosition(gyro_bias, accel_bias);
+
+  const Eigen::Quaterniond q_world_body0 = q_world_imu0 * T_body_imu.quaternion().conjugate();
+  const Eigen::Vector3d& p_body_imu = T_body_imu.translation();
+  const Eigen::Vector3d omega_body0 = T_body_imu.quaternion() * (m.gyro_start - gyro_bias);
+  BodyState state_t0;
+  state_t0.T_world_body = core::SE3d(q_world_body0, p_world_imu0 - q_world_body0 * p_body_imu);
+  state_t0.v_world = v_world_imu0 - q_world_body0 * omega_body0.cross(p_body_imu);
+  return state_t0;
+}
+
 Matrix15d ImuPreintegration::FactorCovariance() const { return preintegrated_.covariance; }
 
 }  // namespace perch::factors

@@ -171,6 +171,10 @@ class ImuPreintegration {
   // Body state at t1 from the body state at t0 with the bias-corrected deltas.
   BodyState Predict(const BodyState& state_t0, const Eigen::Vector3d& gyro_bias,
                     const Eigen::Vector3d& accel_bias) const;
+  // The inverse: the body state at t0 that Predict takes to `state_t1` (dead reckoning
+  // backwards in time, e.g. to frames before the first estimated keyframe).
+  BodyState PredictStart(const BodyState& state_t1, const Eigen::Vector3d& gyro_bias,
+                         const Eigen::Vector3d& accel_bias) const;
 
   // Covariance of the IMU factor's residual [r_rot, r_v, r_p, r_bg, r_ba]: the propagated
   // 15x15 covariance (header comment).

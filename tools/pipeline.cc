@@ -193,6 +193,7 @@ void Pipeline::StartInertial(const backend::InertialStart& start) {
   initialization_.t_ns = frames_.back().t_ns;
   initialization_.keyframes = static_cast<int64_t>(start.states.size());
   initialization_.state = start.states.back();
+  initialization_.first_keyframe_t_ns = start.states.front().t_ns;
   initialization_.tilt_deg =
       core::AngleBetween(start.q_world_visual, Eigen::Quaterniond::Identity()) * 180.0 / M_PI;
 }
@@ -443,6 +444,33 @@ std::optional<core::SE3d> Pipeline::DeadReckon(int64_t t_ns) const {
   }
 }
 
+void Pipeline::DeadReckonBackwards() {
+  if (!config_.backend.factors.imu.enabled || !initialization_.done) return;
+  const auto first = estimates_.lower_bound(initialization_.first_keyframe_t_ns);
+  for (FrameLog& frame : frame_log_) {
+    if (frame.pose_source != "none") continue;
+    const auto after = estimates_.lower_bound(std::max(frame.t_ns, first->first));
+    if (after == estimates_.end()) continue;
+    const backend::KeyframeState& state = after->second;
+    try {
+      const factors::ImuPreintegration preintegration(
+          core::CutImuSegment(imu_, frame.t_ns - time_offset_ns_, state.t_ns - time_offset_ns_),
+          rig_.imu, config_.backend.factors.imu.preintegration, state.gyro_bias_vector(),
+          state.accel_bias_vector());
+      const factors::BodyState start =
+          preintegration.PredictStart({state.T_world_body(), state.v_world()},
+                                      state.gyro_bias_vector(), state.accel_bias_vector());
+      dead_reckoned_frames_.push_back({frame.t_ns, start.T_world_body});
+      frame.pose_source = "imu";
+      ++counters_.frames_dead_reckoned;
+    } catch (const core::DegenerateInputError&) {
+      // The IMU does not cover the interval: the frame keeps no pose.
+    }
+  }
+  std::sort(dead_reckoned_frames_.begin(), dead_reckoned_frames_.end(),
+            [](const core::StampedPose& a, const core::StampedPose& b) { return a.t_ns < b.t_ns; });
+}
+
 void Pipeline::RecordEstimate(const backend::KeyframeState& state) {
   estimates_[state.t_ns] = state;
 }
@@ -454,6 +482,7 @@ void Pipeline::Finish() {
     time_offset_ns_ = core::SecondsToNs(window_->time_offset_s());
   }
   if (config_.backend.batch.enabled) RunBatch();
+  DeadReckonBackwards();
   // Outputs in the IMU's clock (the header comment).
   keyframes_.clear();
   for (const auto& [t_ns, state] : estimates_) {

@@ -126,9 +126,10 @@ struct IcpLog {
 // The visual-inertial start of an IMU pipeline.
 struct InitializationLog {
   bool done = false;
-  std::string mode;       // "static" or "moving" when done
-  int64_t t_ns = 0;       // the frame at which it succeeded
-  int64_t keyframes = 0;  // the window's keyframes it used
+  std::string mode;                 // "static" or "moving" when done
+  int64_t t_ns = 0;                 // the frame at which it succeeded
+  int64_t first_keyframe_t_ns = 0;  // the oldest keyframe with visual-inertial states
+  int64_t keyframes = 0;            // the window's keyframes it used
   int failed_attempts = 0;
   std::vector<std::string> failures;  // "t_ns: reason" of the first failed attempts
   double tilt_deg = 0.0;              // rotation of the visual frame onto gravity
@@ -216,6 +217,10 @@ class Pipeline {
   // The body pose at t_ns predicted with the IMU from the window's newest keyframe, when the
   // visual-inertial window runs and the IMU covers the interval.
   std::optional<core::SE3d> DeadReckon(int64_t t_ns) const;
+  // At the end: frames still without a pose (before the visual-inertial start, e.g. a
+  // take-off over ground too close to track) dead-reckoned backwards from the first
+  // visual-inertial keyframe after them.
+  void DeadReckonBackwards();
   void RunBatch();
 
   PipelineConfig config_;

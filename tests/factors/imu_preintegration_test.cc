@@ -111,6 +111,22 @@ TEST(ImuPreintegrationTest, ExactWithBodyToImuExtrinsic) {
   ExpectExactPrediction(SyntheticMotion::Accelerating(), kTBodyImu, kBiases, "accelerating");
 }
 
+TEST(ImuPreintegrationTest, PredictStartInvertsPredict) {
+  const SyntheticMotion motion = SyntheticMotion::Figure8();
+  core::ImuCalibration imu = EurocImu(200.0);
+  imu.T_body_imu = kTBodyImu;
+  const ImuPreintegration preintegration(Segment(motion, kT0Ns, kT1Ns, 200.0, kTBodyImu, kBiases),
+                                         imu, SyntheticConfig(), kBiases.gyro, kBiases.accel);
+  const BodyState start = TrueState(motion, kT0Ns);
+  const Eigen::Vector3d bg = kBiases.gyro + Eigen::Vector3d(0.002, -0.001, 0.003);
+  const BodyState back = preintegration.PredictStart(
+      preintegration.Predict(start, bg, kBiases.accel), bg, kBiases.accel);
+  const PredictionError error = Compare(back, start);
+  EXPECT_LT(error.rotation_rad, 1e-12);
+  EXPECT_LT(error.velocity_m_s, 1e-12);
+  EXPECT_LT(error.position_m, 1e-12);
+}
+
 TEST(ImuPreintegrationTest, ConstantRotationIsExactAtLowRate) {
   // Constant rate and velocity: the midpoint rule is exact up to rounding, even at 200 Hz
   // and with a segment end between two samples.
