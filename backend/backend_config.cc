@@ -86,6 +86,10 @@ void AlignmentConfig::Validate() const {
   RequireAtLeast("min_keyframes", min_keyframes, 3);
   RequirePositive("min_accel_excitation_m_s2", min_accel_excitation_m_s2);
   RequirePositive("max_gravity_error_m_s2", max_gravity_error_m_s2);
+  RequireAtLeast("refinement_iterations", refinement_iterations, 0);
+  RequirePositive("accel_bias_prior_sigma_m_s2", accel_bias_prior_sigma_m_s2);
+  RequirePositive("gyro_bias_prior_sigma_rad_s", gyro_bias_prior_sigma_rad_s);
+  RequirePositive("imu_sigma_scale", imu_sigma_scale);
 }
 
 void InitializationConfig::Validate() const {

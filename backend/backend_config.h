@@ -245,6 +245,31 @@ struct AlignmentConfig {
   double min_accel_excitation_m_s2 = 0.2;
   // |g| of the unconstrained solution must be within this of the configured gravity.
   double max_gravity_error_m_s2 = 1.0;
+  // Gauss-Newton iterations of the inertial-only MAP refinement (gravity direction,
+  // velocities, both biases, scale) after the linear solution; 0 keeps the linear solution
+  // and an accel bias of 0. The problem is nearly linear from there: on EuRoC V1_01's 2 s
+  // windows (tests/backend/initialization_data_test.cc) a second iteration changes the
+  // errors by under 0.01 deg, a third by nothing printed.
+  int refinement_iterations = 3;
+  // Zero-mean Gaussian priors on the biases in the refinement. The accel bias prior is the
+  // window's first-keyframe prior (factors.priors.accel_bias_sigma_m_s2), so the start claims
+  // nothing the window would not; it decides the bias only along the directions the motion
+  // leaves unobserved (a bias along gravity shows in |g|, one across it only as the attitude
+  // turns). The rotations observe the gyro bias directly, so its prior only has to stay out
+  // of the way: 0.1 rad/s is ORB-SLAM3's (information 1e2), above the 0.08 rad/s of EuRoC's
+  // ADIS16448.
+  double accel_bias_prior_sigma_m_s2 = 0.2;
+  double gyro_bias_prior_sigma_rad_s = 0.1;
+  // Multiplies the preintegrated deltas' sigmas in the refinement, whose poses are held at
+  // the visual ones as if exact. On EuRoC V1_01 the 0.25 s deltas between ground-truth
+  // states differ from the IMU's by 4x (rotation) to 7.5x (velocity) the datasheet sigmas
+  // (vibration, ground-truth errors; tests/factors/imu_preintegration_data_test.cc finds 7x
+  // over 0.5 s). Weighted by the datasheet, the refinement trusts the deltas 50x too much
+  // against the accel bias prior and, in windows with little rotation, explains those
+  // errors with a bias: up to 1.6 m/s^2 and 9 deg of tilt on 2 s windows, against 0.33 m/s^2
+  // and 2.0 deg at 10 (median 1.02 against 0.71 deg; 7: 0.77, 14: 0.75, 20: 0.81). The
+  // margin above the measured 7x is for a frontend's pose errors, not in the weights either.
+  double imu_sigma_scale = 10.0;
 
   template <class V>
   void Visit(V& v) {
@@ -252,6 +277,10 @@ struct AlignmentConfig {
     v("estimate_scale", estimate_scale);
     v("min_accel_excitation_m_s2", min_accel_excitation_m_s2);
     v("max_gravity_error_m_s2", max_gravity_error_m_s2);
+    v("refinement_iterations", refinement_iterations);
+    v("accel_bias_prior_sigma_m_s2", accel_bias_prior_sigma_m_s2);
+    v("gyro_bias_prior_sigma_rad_s", gyro_bias_prior_sigma_rad_s);
+    v("imu_sigma_scale", imu_sigma_scale);
   }
   void Validate() const;
 };

@@ -10,6 +10,7 @@
 #include "core/lie.h"
 #include "core/time.h"
 #include "factors/imu_preintegration.h"
+#include "factors/noise_model.h"
 
 namespace perch::backend {
 namespace {
@@ -44,7 +45,7 @@ Eigen::Matrix<double, 3, 2> TangentBasis(const Eigen::Vector3d& n) {
 }
 
 struct AlignmentPair {
-  const factors::ImuPreintegration* imu = nullptr;
+  factors::ImuPreintegration* imu = nullptr;
   Eigen::Matrix3d R_visual_imu_i;
   Eigen::Vector3d dp_body;    // p_visual_body_j - p_visual_body_i (visual units)
   Eigen::Vector3d lever_arm;  // (R_visual_body_j - R_visual_body_i) p_body_imu
@@ -125,6 +126,171 @@ Eigen::Vector3d EstimateGyroBias(const std::vector<AlignmentPair>& pairs,
     gyro_bias += H.ldlt().solve(g);
   }
   return gyro_bias;
+}
+
+// The unknowns of the inertial-only MAP refinement (step 4 of the header), visual frame,
+// and the posterior uncertainty of the two the motion may leave poorly observed.
+struct InertialEstimate {
+  Eigen::Vector3d gravity_direction;        // unit, along g
+  std::vector<Eigen::Vector3d> velocities;  // of the IMU, one per frame
+  Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();
+  double scale = 1.0;
+  double gravity_sigma_rad = 0.0;
+  double accel_bias_sigma_m_s2 = 0.0;
+
+  bool AllFinite() const {
+    bool finite = gravity_direction.allFinite() && gyro_bias.allFinite() &&
+                  accel_bias.allFinite() && std::isfinite(scale) &&
+                  std::isfinite(gravity_sigma_rad) && std::isfinite(accel_bias_sigma_m_s2);
+    for (const Eigen::Vector3d& v : velocities) finite = finite && v.allFinite();
+    return finite;
+  }
+};
+
+// Columns of the refinement's Jacobian: [v_0 .. v_n-1, gravity tangent (2), b_g, b_a, s?].
+struct RefinementColumns {
+  int gravity = 0;
+  int gyro_bias = 0;
+  int accel_bias = 0;
+  int scale = 0;
+  int size = 0;
+
+  RefinementColumns(int num_frames, bool estimate_scale)
+      : gravity(3 * num_frames),
+        gyro_bias(gravity + 2),
+        accel_bias(gyro_bias + 3),
+        scale(accel_bias + 3),
+        size(scale + (estimate_scale ? 1 : 0)) {}
+  int velocity(int k) const { return 3 * k; }
+};
+
+// The whitened residual r and its Jacobian J along the refinement's update (RefineInertial).
+struct WhitenedSystem {
+  Eigen::VectorXd r;
+  Eigen::MatrixXd J;
+};
+
+// The whitened [r_rot, r_v, r_p] of pair k (the IMU factor's residual with the poses held
+// at the visual ones, IMU states in the visual frame, g = gravity n) into rows `row`:
+//   r_rot = Log(dR(b_g)^T R_i^T R_j),
+//   r_v = R_i^T (v_j - v_i - g dt) - dv(b_g, b_a),
+//   r_p = R_i^T (s dp_body + lever - v_i dt - g dt^2 / 2) - dp(b_g, b_a).
+void AddPairResidual(const AlignmentPair& pair, const Eigen::Matrix3d& R_visual_imu_j, int k,
+                     double gravity, const Eigen::Matrix<double, 3, 2>& basis,
+                     const InertialEstimate& x, const RefinementColumns& columns,
+                     double sigma_scale, int row, WhitenedSystem* system) {
+  const factors::PreintegratedImu& d = pair.imu->preintegrated();
+  const double dt = d.dt_s;
+  const Eigen::Matrix3d R_i_T = pair.R_visual_imu_i.transpose();
+  const Eigen::Vector3d g = gravity * x.gravity_direction;
+  const Eigen::Matrix<double, 3, 2> d_g = gravity * basis;
+  const Eigen::Vector3d& v_i = x.velocities[k];
+  const Eigen::Vector3d& v_j = x.velocities[k + 1];
+
+  Eigen::Matrix<double, 9, 1> raw;
+  Eigen::MatrixXd d_raw = Eigen::MatrixXd::Zero(9, columns.size);
+  const Eigen::Quaterniond R_ij(R_i_T * R_visual_imu_j);
+  const Eigen::Vector3d r_rot =
+      core::LogSO3(Eigen::Quaterniond(d.CorrectedDeltaRotation(x.gyro_bias).conjugate() * R_ij));
+  raw.segment<3>(0) = r_rot;
+  // dR(b_g + e) = dR(b_g) Exp(Jr(phi) d_rot_d_bg e), phi = d_rot_d_bg (b_g - b_g_lin).
+  const Eigen::Vector3d phi = d.d_rot_d_bg * (x.gyro_bias - d.gyro_bias);
+  d_raw.block<3, 3>(0, columns.gyro_bias) =
+      -core::LeftJacobianInverseSO3(r_rot) * core::RightJacobianSO3(phi) * d.d_rot_d_bg;
+
+  raw.segment<3>(3) =
+      R_i_T * (v_j - v_i - g * dt) - d.CorrectedDeltaVelocity(x.gyro_bias, x.accel_bias);
+  d_raw.block<3, 3>(3, columns.velocity(k)) = -R_i_T;
+  d_raw.block<3, 3>(3, columns.velocity(k + 1)) = R_i_T;
+  d_raw.block<3, 2>(3, columns.gravity) = -dt * R_i_T * d_g;
+  d_raw.block<3, 3>(3, columns.gyro_bias) = -d.d_vel_d_bg;
+  d_raw.block<3, 3>(3, columns.accel_bias) = -d.d_vel_d_ba;
+
+  raw.segment<3>(6) =
+      R_i_T * (x.scale * pair.dp_body + pair.lever_arm - v_i * dt - 0.5 * dt * dt * g) -
+      d.CorrectedDeltaPosition(x.gyro_bias, x.accel_bias);
+  d_raw.block<3, 3>(6, columns.velocity(k)) = -dt * R_i_T;
+  d_raw.block<3, 2>(6, columns.gravity) = -0.5 * dt * dt * R_i_T * d_g;
+  d_raw.block<3, 3>(6, columns.gyro_bias) = -d.d_pos_d_bg;
+  d_raw.block<3, 3>(6, columns.accel_bias) = -d.d_pos_d_ba;
+  if (columns.size > columns.scale) d_raw.block<3, 1>(6, columns.scale) = R_i_T * pair.dp_body;
+
+  // The deltas' own 9x9 covariance [dtheta, dv, dp] weighs them, as in the IMU factor, with
+  // the sigmas scaled by imu_sigma_scale.
+  const Eigen::MatrixXd sqrt_information =
+      factors::SqrtInformationFromCovariance(pair.imu->FactorCovariance().topLeftCorner<9, 9>()) /
+      sigma_scale;
+  system->r.segment<9>(row) = sqrt_information * raw;
+  system->J.middleRows<9>(row) = sqrt_information * d_raw;
+}
+
+// All pairs' residuals and the zero-mean bias priors at the estimate x.
+WhitenedSystem BuildRefinementSystem(const std::vector<AlignmentPair>& pairs,
+                                     const std::vector<Eigen::Matrix3d>& R_visual_imu,
+                                     double gravity, const AlignmentConfig& config,
+                                     const RefinementColumns& columns, const InertialEstimate& x) {
+  const int prior_row = 9 * static_cast<int>(pairs.size());
+  WhitenedSystem system{Eigen::VectorXd::Zero(prior_row + 6),
+                        Eigen::MatrixXd::Zero(prior_row + 6, columns.size)};
+  const Eigen::Matrix<double, 3, 2> basis = TangentBasis(x.gravity_direction);
+  for (size_t k = 0; k < pairs.size(); ++k) {
+    AddPairResidual(pairs[k], R_visual_imu[k + 1], static_cast<int>(k), gravity, basis, x, columns,
+                    config.imu_sigma_scale, 9 * static_cast<int>(k), &system);
+  }
+  const double gyro_sigma = config.gyro_bias_prior_sigma_rad_s;
+  const double accel_sigma = config.accel_bias_prior_sigma_m_s2;
+  system.r.segment<3>(prior_row) = x.gyro_bias / gyro_sigma;
+  system.J.block<3, 3>(prior_row, columns.gyro_bias).diagonal().setConstant(1.0 / gyro_sigma);
+  system.r.segment<3>(prior_row + 3) = x.accel_bias / accel_sigma;
+  system.J.block<3, 3>(prior_row + 3, columns.accel_bias).diagonal().setConstant(1.0 / accel_sigma);
+  return system;
+}
+
+// Square root of the largest eigenvalue of a covariance block: the worst direction's sigma.
+double WorstSigma(const Eigen::MatrixXd& covariance) {
+  return std::sqrt(std::max(
+      0.0, Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(covariance).eigenvalues().maxCoeff()));
+}
+
+// Step 4 of the header: Gauss-Newton on the IMU residuals of all pairs and zero-mean priors
+// on both biases, the poses held at the visual ones. Updates: v += e_v, b += e_b, s += e_s,
+// n <- normalize(n + basis e_g) on the 2-sphere. A segment is re-integrated when the biases
+// move past the preintegration's thresholds, so the first-order correction stays accurate.
+// The posterior covariance (J^T J)^-1 at the result gives the sigmas.
+void RefineInertial(const std::vector<AlignmentPair>& pairs,
+                    const std::vector<Eigen::Matrix3d>& R_visual_imu, double gravity,
+                    const AlignmentConfig& config, InertialEstimate* x) {
+  const int num_frames = static_cast<int>(x->velocities.size());
+  const RefinementColumns columns(num_frames, config.estimate_scale);
+  for (int iteration = 0; iteration < config.refinement_iterations; ++iteration) {
+    const Eigen::Matrix<double, 3, 2> basis = TangentBasis(x->gravity_direction);
+    const WhitenedSystem system =
+        BuildRefinementSystem(pairs, R_visual_imu, gravity, config, columns, *x);
+    const Eigen::VectorXd step = system.J.colPivHouseholderQr().solve(-system.r);
+    for (int k = 0; k < num_frames; ++k) x->velocities[k] += step.segment<3>(columns.velocity(k));
+    x->gravity_direction =
+        (x->gravity_direction + basis * step.segment<2>(columns.gravity)).normalized();
+    x->gyro_bias += step.segment<3>(columns.gyro_bias);
+    x->accel_bias += step.segment<3>(columns.accel_bias);
+    if (config.estimate_scale) x->scale += step(columns.scale);
+    for (const AlignmentPair& pair : pairs) {
+      if (pair.imu->NeedsReintegration(x->gyro_bias, x->accel_bias)) {
+        pair.imu->Reintegrate(x->gyro_bias, x->accel_bias);
+      }
+    }
+  }
+  // J = Q R, so (J^T J)^-1 = R^-1 R^-T without squaring J's condition number.
+  const Eigen::MatrixXd J =
+      BuildRefinementSystem(pairs, R_visual_imu, gravity, config, columns, *x).J;
+  const Eigen::MatrixXd R =
+      J.householderQr().matrixQR().topRows(columns.size).triangularView<Eigen::Upper>();
+  const Eigen::MatrixXd R_inverse =
+      R.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(columns.size, columns.size));
+  const Eigen::MatrixXd covariance = R_inverse * R_inverse.transpose();
+  x->gravity_sigma_rad = WorstSigma(covariance.block(columns.gravity, columns.gravity, 2, 2));
+  x->accel_bias_sigma_m_s2 =
+      WorstSigma(covariance.block(columns.accel_bias, columns.accel_bias, 3, 3));
 }
 
 }  // namespace
@@ -271,10 +437,26 @@ VisualInertialAlignment AlignVisualInertial(
     solution = SolveVelocitiesAndGravity(pairs, config.estimate_scale, &g0, &basis);
     direction = solution.gravity.normalized();
   }
-  result.scale = solution.scale;
+
+  InertialEstimate estimate;
+  estimate.gravity_direction = direction;
+  estimate.velocities = solution.velocities;
+  estimate.gyro_bias = result.gyro_bias;
+  estimate.scale = solution.scale;
+  RefineInertial(pairs, R_visual_imu, gravity, config, &estimate);
+  if (!estimate.AllFinite() || (config.estimate_scale && !(estimate.scale > 0.0))) {
+    result.reason = "inertial refinement diverged (scale " + Fixed(estimate.scale, 3) + ")";
+    return result;
+  }
+  result.scale = estimate.scale;
+  result.gyro_bias = estimate.gyro_bias;
+  result.accel_bias = estimate.accel_bias;
+  result.gravity_sigma_rad = estimate.gravity_sigma_rad;
+  result.accel_bias_sigma_m_s2 = estimate.accel_bias_sigma_m_s2;
 
   // g_visual points along -z_world.
-  result.q_world_visual = Eigen::Quaterniond::FromTwoVectors(direction, -Eigen::Vector3d::UnitZ());
+  result.q_world_visual =
+      Eigen::Quaterniond::FromTwoVectors(estimate.gravity_direction, -Eigen::Vector3d::UnitZ());
   const Eigen::Matrix3d R_world_visual = result.q_world_visual.toRotationMatrix();
   for (size_t k = 0; k < frames.size(); ++k) {
     const core::SE3d& T_visual_body = frames[k].T_visual_body;
@@ -287,9 +469,10 @@ VisualInertialAlignment AlignVisualInertial(
     const Eigen::Vector3d gyro = k + 1 < frames.size() ? segments[k].samples.front().gyro
                                                        : segments.back().samples.back().gyro;
     const Eigen::Vector3d omega_body = R_body_imu * (gyro - result.gyro_bias);
-    state.SetVelocity(R_world_visual * solution.velocities[k] -
+    state.SetVelocity(R_world_visual * estimate.velocities[k] -
                       R_world_body * omega_body.cross(p_body_imu));
     state.SetGyroBias(result.gyro_bias);
+    state.SetAccelBias(result.accel_bias);
     result.states.push_back(state);
   }
   result.ok = true;

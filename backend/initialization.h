@@ -23,9 +23,18 @@
 //        v_j = v_i + g dt + R_i dv;
 //   3. |g| = gravity: the direction is refined on its 2-dof tangent with the magnitude
 //      fixed (VINS-Mono's RefineGravity), re-solving the velocities;
-//   4. R_world_visual turns g onto -z; the states are rotated into the world frame.
-// The accel bias is left at 0: over a few keyframes it is nearly indistinguishable from a
-// gravity tilt; the window estimates it afterwards.
+//   4. inertial-only MAP (ORB-SLAM3's inertial optimization, Campos et al., T-RO 2021):
+//      refinement_iterations Gauss-Newton steps from there over the gravity direction (2 dof
+//      on the sphere, |g| fixed), the velocities, the gyro and accel biases (and s), the
+//      poses held at the visual ones. Residuals: each pair's [r_rot, r_v, r_p] of the IMU
+//      factor (factors/imu_factor.h) with the first-order bias-corrected deltas, weighted by
+//      the deltas' 9x9 covariance with its sigmas times imu_sigma_scale, and zero-mean
+//      Gaussian priors on both biases (accel_bias_prior_sigma_m_s2,
+//      gyro_bias_prior_sigma_rad_s). An accel bias along gravity shows in |g|; one across
+//      gravity looks like a tilt of g until the attitude changes, so with little rotation its
+//      prior holds it near 0 and the tilt absorbs it (the posterior sigmas say so);
+//   5. R_world_visual turns g onto -z; the states are rotated into the world frame and
+//      carry both biases.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -64,10 +73,16 @@ struct VisualInertialAlignment {
   bool ok = false;
   std::string reason;  // why not (yet), when !ok
   Eigen::Quaterniond q_world_visual = Eigen::Quaterniond::Identity();
-  double scale = 1.0;  // metric / visual (1 unless estimate_scale)
-  Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
-  Eigen::Vector3d gravity_visual = Eigen::Vector3d::Zero();  // unconstrained LS estimate
-  std::vector<KeyframeState> states;  // one per frame, world frame (T_world_body, v_world, b_g)
+  double scale = 1.0;                                   // metric / visual (1 unless estimate_scale)
+  Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();  // IMU frame
+  Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();      // IMU frame
+  Eigen::Vector3d gravity_visual = Eigen::Vector3d::Zero();  // step 2's unconstrained estimate
+  // Posterior standard deviations of step 4 along their worst direction (the square root of
+  // the largest eigenvalue of the marginal covariance): near accel_bias_prior_sigma_m_s2 the
+  // motion did not observe the accel bias, and the gravity direction carries its tilt.
+  double gravity_sigma_rad = 0.0;
+  double accel_bias_sigma_m_s2 = 0.0;
+  std::vector<KeyframeState> states;  // one per frame, world frame (T_world_body, v_world, b)
 };
 
 // segments[k] spans frames[k].t_ns to frames[k + 1].t_ns (one fewer than frames).
@@ -85,7 +100,7 @@ VisualInertialAlignment AlignVisualInertial(const std::vector<AlignmentFrame>& f
 //     move less than static_start.max_visual_motion_m, and the IMU over the same span passes
 //     InitializeStatic: v = 0, b_g the mean gyro, gravity from the mean accelerometer;
 //   moving: otherwise, with at least moving_start.min_keyframes keyframes,
-//     AlignVisualInertial (velocities, gravity, gyro bias).
+//     AlignVisualInertial (velocities, gravity, gyro and accel bias).
 // A vehicle at constant velocity reads gravity on its accelerometer, so the IMU alone
 // would call it static; the visual motion tells the two apart.
 struct InertialStart {

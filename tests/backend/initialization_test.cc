@@ -6,9 +6,11 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "backend/initialization.h"
+#include "core/config.h"
 #include "core/lie.h"
 #include "core/time.h"
 #include "tests/backend/synthetic_vio.h"
@@ -97,8 +99,8 @@ TEST(StaticInitializationTest, ReportsWhyItCannotInitializeYet) {
             "mean specific force 7.81 m/s^2 is not gravity (9.81 +- 0.50)");
 }
 
-// Visual poses of the Figure-8 motion in a visual frame tilted and shifted against the
-// world, with the IMU segments between them.
+// Visual poses of a motion in a visual frame tilted and shifted against the world, with
+// the IMU segments between them (white noise of EuRoC's densities, constant biases).
 struct AlignmentCase {
   std::vector<AlignmentFrame> frames;
   std::vector<core::ImuSegment> segments;
@@ -106,13 +108,17 @@ struct AlignmentCase {
   Eigen::Matrix3d R_visual_world;
 };
 
-AlignmentCase MakeAlignmentCase(int num_frames, double position_scale) {
-  const test::SyntheticMotion motion = test::SyntheticMotion::Figure8();
+const Eigen::Vector3d kGyroBias(0.003, -0.002, 0.004);
+
+AlignmentCase MakeAlignmentCase(
+    int num_frames, double position_scale,
+    const Eigen::Vector3d& accel_bias = Eigen::Vector3d::Zero(),
+    const test::SyntheticMotion& motion = test::SyntheticMotion::Figure8(), uint32_t seed = 5) {
   const core::ImuCalibration imu = test::EurocImuCalibration();
   AlignmentCase c;
   c.R_visual_world = core::ExpSO3Matrix(Eigen::Vector3d(0.3, -0.2, 0.8));
   const core::SE3d T_visual_world(c.R_visual_world, Eigen::Vector3d(1.0, -2.0, 0.5));
-  std::mt19937 rng(5);
+  std::mt19937 rng(seed);
   std::normal_distribution<double> normal(0.0, 1.0);
   const auto noise = [&](double density) -> Eigen::Vector3d {
     return Eigen::Vector3d(normal(rng), normal(rng), normal(rng)) * density *
@@ -120,9 +126,13 @@ AlignmentCase MakeAlignmentCase(int num_frames, double position_scale) {
   };
   const int64_t step_ns = core::SecondsToNs(0.1);
   const int64_t end_ns = step_ns * (num_frames - 1);
-  std::vector<core::ImuSample> samples = motion.ImuSamples(0, end_ns, imu.rate_hz);
+  test::ImuBiases biases;
+  biases.gyro = kGyroBias;
+  biases.accel = accel_bias;
+  std::vector<core::ImuSample> samples =
+      motion.ImuSamples(0, end_ns, imu.rate_hz, core::SE3d(), biases);
   for (core::ImuSample& sample : samples) {
-    sample.gyro += noise(imu.gyro_noise_density) + Eigen::Vector3d(0.003, -0.002, 0.004);
+    sample.gyro += noise(imu.gyro_noise_density);
     sample.accel += noise(imu.accel_noise_density);
   }
   for (int k = 0; k < num_frames; ++k) {
@@ -137,16 +147,22 @@ AlignmentCase MakeAlignmentCase(int num_frames, double position_scale) {
   return c;
 }
 
+// Angle between the estimated world z and the true one.
+double GravityError(const VisualInertialAlignment& alignment, const AlignmentCase& c) {
+  const Eigen::Matrix3d R_world_true_world =
+      alignment.q_world_visual.toRotationMatrix() * c.R_visual_world;
+  return std::acos(std::min(1.0, (R_world_true_world * Eigen::Vector3d::UnitZ()).z()));
+}
+
 // The estimated world differs from the true one by a yaw only; returns that rotation.
 Eigen::Matrix3d CheckGravityAligned(const VisualInertialAlignment& alignment,
                                     const AlignmentCase& c) {
-  const Eigen::Matrix3d R_world_true_world =
-      alignment.q_world_visual.toRotationMatrix() * c.R_visual_world;
-  const double tilt = std::acos(
-      std::min(1.0, (R_world_true_world * Eigen::Vector3d::UnitZ()).dot(Eigen::Vector3d::UnitZ())));
-  std::printf("alignment: gravity direction error %.4f deg\n", tilt / kDegToRad);
+  const double tilt = GravityError(alignment, c);
+  std::printf("alignment: gravity direction error %.4f deg (posterior sigma %.4f)\n",
+              tilt / kDegToRad, alignment.gravity_sigma_rad / kDegToRad);
   EXPECT_LT(tilt, 0.5 * kDegToRad);
-  return R_world_true_world;
+  EXPECT_LT(tilt, 3.0 * alignment.gravity_sigma_rad);
+  return alignment.q_world_visual.toRotationMatrix() * c.R_visual_world;
 }
 
 TEST(VisualInertialAlignmentTest, RecoversVelocityAndGravityFromStereoPoses) {
@@ -157,7 +173,11 @@ TEST(VisualInertialAlignmentTest, RecoversVelocityAndGravityFromStereoPoses) {
   ASSERT_TRUE(alignment.ok) << alignment.reason;
   const Eigen::Matrix3d R = CheckGravityAligned(alignment, c);
   EXPECT_NEAR(alignment.gravity_visual.norm(), kGravity, 0.3);
-  EXPECT_LT((alignment.gyro_bias - Eigen::Vector3d(0.003, -0.002, 0.004)).norm(), 2e-3);
+  EXPECT_LT((alignment.gyro_bias - kGyroBias).norm(), 2e-3);
+  // No accel bias: the estimate is noise, within its posterior sigma.
+  std::printf("alignment: accel bias %.4f m/s^2 (posterior sigma %.4f)\n",
+              alignment.accel_bias.norm(), alignment.accel_bias_sigma_m_s2);
+  EXPECT_LT(alignment.accel_bias.norm(), 3.0 * alignment.accel_bias_sigma_m_s2);
   ASSERT_EQ(alignment.states.size(), c.frames.size());
   double worst_velocity_error = 0.0;
   for (size_t k = 0; k < c.frames.size(); ++k) {
@@ -166,6 +186,77 @@ TEST(VisualInertialAlignmentTest, RecoversVelocityAndGravityFromStereoPoses) {
   }
   std::printf("alignment: worst velocity error %.4f m/s\n", worst_velocity_error);
   EXPECT_LT(worst_velocity_error, 0.05);
+}
+
+// 2 s of the Figure-8 (its attitude swings by up to 0.8 rad in yaw and 0.3 rad in roll) with
+// an accel bias as large as EuRoC's: the refinement recovers it, and without the refinement
+// the bias tilts gravity by about |b_a across g| / g. The simulated noise is the datasheet's,
+// so with imu_sigma_scale 1 the posterior sigmas are honest and 3 sigma is a real bound.
+TEST(VisualInertialAlignmentTest, RecoversAccelBias) {
+  const Eigen::Vector3d accel_bias(0.12, -0.15, 0.08);
+  const AlignmentCase c = MakeAlignmentCase(21, 1.0, accel_bias);
+  const core::ImuCalibration imu = test::EurocImuCalibration();
+  AlignmentConfig config;
+  config.imu_sigma_scale = 1.0;
+  const VisualInertialAlignment alignment =
+      AlignVisualInertial(c.frames, c.segments, imu, config, factors::ImuPreintegrationConfig());
+  ASSERT_TRUE(alignment.ok) << alignment.reason;
+  CheckGravityAligned(alignment, c);
+  const double accel_error = (alignment.accel_bias - accel_bias).norm();
+  std::printf(
+      "alignment: accel bias error %.4f m/s^2 (posterior sigma %.4f), gyro bias error "
+      "%.5f rad/s\n",
+      accel_error, alignment.accel_bias_sigma_m_s2, (alignment.gyro_bias - kGyroBias).norm());
+  EXPECT_LT(accel_error, 0.02);
+  EXPECT_LT(accel_error, 3.0 * alignment.accel_bias_sigma_m_s2);
+  EXPECT_LT(alignment.accel_bias_sigma_m_s2, 0.05 * config.accel_bias_prior_sigma_m_s2);
+  EXPECT_LT((alignment.gyro_bias - kGyroBias).norm(), 1e-3);
+  for (const KeyframeState& state : alignment.states) {
+    EXPECT_EQ(state.accel_bias_vector(), alignment.accel_bias);
+    EXPECT_EQ(state.gyro_bias_vector(), alignment.gyro_bias);
+  }
+
+  AlignmentConfig linear;
+  linear.refinement_iterations = 0;
+  const VisualInertialAlignment unrefined =
+      AlignVisualInertial(c.frames, c.segments, imu, linear, factors::ImuPreintegrationConfig());
+  ASSERT_TRUE(unrefined.ok) << unrefined.reason;
+  std::printf("alignment without refinement: gravity direction error %.4f deg\n",
+              GravityError(unrefined, c) / kDegToRad);
+  EXPECT_GT(GravityError(unrefined, c), 0.5 * kDegToRad);
+  EXPECT_EQ(unrefined.accel_bias, Eigen::Vector3d::Zero());
+}
+
+// Translation without rotation: an accel bias across gravity is a tilt of gravity, so the
+// prior holds that part of the bias at 0, gravity absorbs it, and the posterior sigmas say
+// so. The part along gravity changes |g| and is still recovered.
+TEST(VisualInertialAlignmentTest, ReportsAnUnobservedAccelBias) {
+  test::ScalarProfile x;
+  x.waves = {{1.0, 2.0, 0.0}};
+  test::ScalarProfile y;
+  y.waves = {{0.5, 3.0, 1.0}};
+  test::ScalarProfile z;
+  z.c0 = 1.5;
+  z.waves = {{0.3, 2.5, 0.5}};
+  const test::SyntheticMotion translating(core::ExpSO3Matrix(Eigen::Vector3d(0.1, -0.1, 0.5)), {},
+                                          {x, y, z});
+  const Eigen::Matrix3d R_world_body = translating.StateAt(0.0).R_world_body;
+  const Eigen::Vector3d across_body = R_world_body.transpose() * Eigen::Vector3d(0.1, 0.0, 0.0);
+  const Eigen::Vector3d along_body = R_world_body.transpose() * Eigen::Vector3d(0.0, 0.0, 0.1);
+  const AlignmentCase c = MakeAlignmentCase(21, 1.0, across_body + along_body, translating);
+  const AlignmentConfig config;
+  const VisualInertialAlignment alignment =
+      AlignVisualInertial(c.frames, c.segments, test::EurocImuCalibration(), config,
+                          factors::ImuPreintegrationConfig());
+  ASSERT_TRUE(alignment.ok) << alignment.reason;
+  const double tilt = GravityError(alignment, c);
+  std::printf("no rotation: gravity error %.4f deg (sigma %.4f), accel bias sigma %.4f\n",
+              tilt / kDegToRad, alignment.gravity_sigma_rad / kDegToRad,
+              alignment.accel_bias_sigma_m_s2);
+  EXPECT_GT(alignment.accel_bias_sigma_m_s2, 0.9 * config.accel_bias_prior_sigma_m_s2);
+  EXPECT_NEAR(tilt, std::atan(0.1 / kGravity), 0.05 * kDegToRad);
+  EXPECT_LT(std::abs(alignment.accel_bias.dot(across_body.normalized())), 0.01);
+  EXPECT_NEAR(alignment.accel_bias.dot(along_body.normalized()), 0.1, 0.01);
 }
 
 TEST(VisualInertialAlignmentTest, EstimatesScaleOfMonocularPoses) {
@@ -178,6 +269,23 @@ TEST(VisualInertialAlignmentTest, EstimatesScaleOfMonocularPoses) {
   ASSERT_TRUE(alignment.ok) << alignment.reason;
   CheckGravityAligned(alignment, c);
   EXPECT_NEAR(alignment.scale, 2.0, 0.02);
+}
+
+TEST(VisualInertialAlignmentTest, EstimatesScaleAndAccelBiasTogether) {
+  const Eigen::Vector3d accel_bias(0.12, -0.15, 0.08);
+  const AlignmentCase c = MakeAlignmentCase(21, 0.5, accel_bias);
+  AlignmentConfig config;
+  config.estimate_scale = true;
+  config.imu_sigma_scale = 1.0;  // the simulated noise is the datasheet's
+  const VisualInertialAlignment alignment =
+      AlignVisualInertial(c.frames, c.segments, test::EurocImuCalibration(), config,
+                          factors::ImuPreintegrationConfig());
+  ASSERT_TRUE(alignment.ok) << alignment.reason;
+  CheckGravityAligned(alignment, c);
+  std::printf("alignment with scale: scale %.5f, accel bias error %.4f m/s^2\n", alignment.scale,
+              (alignment.accel_bias - accel_bias).norm());
+  EXPECT_NEAR(alignment.scale, 2.0, 0.005);
+  EXPECT_LT((alignment.accel_bias - accel_bias).norm(), 0.02);
 }
 
 TEST(VisualInertialAlignmentTest, ReportsWhyItCannotInitializeYet) {
@@ -213,6 +321,27 @@ TEST(VisualInertialAlignmentTest, ReportsWhyItCannotInitializeYet) {
           .reason;
   EXPECT_EQ(reason.substr(0, 18), "gravity magnitude ") << reason;
   EXPECT_NE(reason.find(" m/s^2 differs from 9.81 by more than 1.00"), std::string::npos) << reason;
+}
+
+TEST(VisualInertialAlignmentTest, ConfigRejectsBadRefinementKeys) {
+  const auto error = [](const std::string& yaml) -> std::string {
+    AlignmentConfig config;
+    try {
+      core::ApplyConfigYaml(yaml, "test.yaml", &config);
+    } catch (const core::ConfigError& e) {
+      return e.what();
+    }
+    return "no error";
+  };
+  EXPECT_EQ(error("refinement_iterations: 0\n"), "no error");
+  EXPECT_EQ(error("refinement_iterations: -1\n"),
+            "test.yaml:1:24: refinement_iterations: must be at least 0 (got -1)");
+  EXPECT_EQ(error("accel_bias_prior_sigma_m_s2: 0\n"),
+            "test.yaml:1:30: accel_bias_prior_sigma_m_s2: must be finite and > 0 (got 0)");
+  EXPECT_EQ(error("gyro_bias_prior_sigma_rad_s: -0.1\n"),
+            "test.yaml:1:30: gyro_bias_prior_sigma_rad_s: must be finite and > 0 (got -0.1)");
+  EXPECT_EQ(error("imu_sigma_scale: 0\n"),
+            "test.yaml:1:18: imu_sigma_scale: must be finite and > 0 (got 0)");
 }
 
 }  // namespace
