@@ -35,6 +35,12 @@ backend:
       loss:
         type: cauchy
         threshold_sigmas: 3.0
+    # Camera-IMU time offset td (t_imu = t_camera - td) as a state; off: the autodiff IMU
+    # factor it needs makes the window update slower (docs/vio.md).
+    time_offset:
+      enabled: false
+      initial_s: 0.0
+      prior_sigma_s: 0.02
     priors:
       enabled: true
       pose: true
@@ -55,6 +61,7 @@ backend:
     max_iterations: 8
     num_threads: 1
     function_tolerance: 1.0e-4  # about 4 of 8 iterations (backend/backend_config.h: why)
+    initial_trust_region_radius: 1.0e12  # near Gauss-Newton: 1e4 froze a good IMU's biases
     deterministic: true
   batch:
     enabled: false
@@ -75,6 +82,7 @@ backend:
       max_accel_std_m_s2: 1.5
       max_gyro_std_rad_s: 0.2  # and about 0.085 rad/s on the gyro
       max_gravity_error_m_s2: 0.5
+      max_visual_motion_m: 0.02  # the frames must stand still too (constant velocity reads g)
     moving_start:
       min_keyframes: 5
       estimate_scale: false
