@@ -67,7 +67,10 @@ BodyState TrueState(const SyntheticMotion& motion, int64_t t_ns) {
   return {s.T_world_body(), s.v_world};
 }
 
-ImuPreintegration Preintegrate(const SyntheticMotion& motion, double rate_hz) {
+// The segment [kT0Ns, kT1Ns] shifted by shift_ns (a camera stamped late, see the time-offset
+// tests).
+ImuPreintegration Preintegrate(const SyntheticMotion& motion, double rate_hz,
+                               int64_t shift_ns = 0) {
   core::ImuCalibration imu;
   imu.rate_hz = rate_hz;
   imu.gyro_noise_density = 1.6968e-04;
@@ -77,8 +80,9 @@ ImuPreintegration Preintegrate(const SyntheticMotion& motion, double rate_hz) {
   imu.T_body_imu = kTBodyImu;
   ImuPreintegrationConfig config;
   config.gravity_m_s2 = test::kSyntheticGravity;
-  const core::ImuSegment segment{kT0Ns, kT1Ns,
-                                 motion.ImuSamples(kT0Ns, kT1Ns, rate_hz, kTBodyImu, kBiases)};
+  const int64_t t0 = kT0Ns + shift_ns;
+  const int64_t t1 = kT1Ns + shift_ns;
+  const core::ImuSegment segment{t0, t1, motion.ImuSamples(t0, t1, rate_hz, kTBodyImu, kBiases)};
   return ImuPreintegration(segment, imu, config, kBiases.gyro, kBiases.accel);
 }
 
@@ -229,26 +233,10 @@ TEST(ImuFactorTest, AnalyticJacobiansEqualAutodiff) {
 // offset explains the shift (to second order), without it the residual is large.
 constexpr double kTrueOffsetS = 0.004;
 
-ImuPreintegration PreintegrateShifted(const SyntheticMotion& motion, int64_t shift_ns) {
-  core::ImuCalibration imu;
-  imu.rate_hz = 1000.0;
-  imu.gyro_noise_density = 1.6968e-04;
-  imu.gyro_random_walk = 1.9393e-05;
-  imu.accel_noise_density = 2.0e-3;
-  imu.accel_random_walk = 3.0e-3;
-  imu.T_body_imu = kTBodyImu;
-  ImuPreintegrationConfig config;
-  config.gravity_m_s2 = test::kSyntheticGravity;
-  const int64_t t0 = kT0Ns + shift_ns;
-  const int64_t t1 = kT1Ns + shift_ns;
-  return ImuPreintegration({t0, t1, motion.ImuSamples(t0, t1, 1000.0, kTBodyImu, kBiases)}, imu,
-                           config, kBiases.gyro, kBiases.accel);
-}
-
 TEST(ImuFactorTest, TimeOffsetExplainsAShiftedSegment) {
   const SyntheticMotion motion = SyntheticMotion::Figure8();
   const ImuPreintegration shifted =
-      PreintegrateShifted(motion, static_cast<int64_t>(kTrueOffsetS * 1e9));
+      Preintegrate(motion, 1000.0, static_cast<int64_t>(kTrueOffsetS * 1e9));
   const ImuFactor factor(shifted.preintegrated(), Matrix15d::Identity(), kTBodyImu,
                          SyntheticMotion::GravityWorld(), /*time_offset_linearization_s=*/0.0);
   const KeyframeBlocks i = Blocks(TrueState(motion, kT0Ns), kBiases);
@@ -273,7 +261,7 @@ TEST(ImuFactorTest, TimeOffsetExplainsAShiftedSegment) {
 
 TEST(ImuFactorTest, TimeOffsetGradientCheckOnTheManifolds) {
   const SyntheticMotion motion = SyntheticMotion::Figure8();
-  const ImuPreintegration shifted = PreintegrateShifted(motion, 2'000'000);
+  const ImuPreintegration shifted = Preintegrate(motion, 1000.0, 2'000'000);
   std::unique_ptr<ceres::CostFunction> cost(ImuFactor::CreateWithTimeOffset(shifted, 0.001));
   EXPECT_EQ(cost->parameter_block_sizes(), (std::vector<int32_t>{7, 3, 3, 3, 7, 3, 3, 3, 1}));
   const PoseManifold pose_manifold;
