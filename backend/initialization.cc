@@ -500,12 +500,12 @@ InertialStart StaticStart(const std::vector<AlignmentFrame>& keyframes,
                           const core::ImuCalibration& calibration, const StaticInitConfig& config,
                           double gravity_m_s2) {
   InertialStart start;
-  std::vector<core::ImuSample> samples;
-  for (const core::ImuSample& sample : imu) {
-    if (sample.t_ns >= frames.front().t_ns && sample.t_ns <= frames.back().t_ns) {
-      samples.push_back(sample);
-    }
-  }
+  const auto before = [](const core::ImuSample& sample, int64_t t_ns) {
+    return sample.t_ns < t_ns;
+  };
+  const auto first = std::lower_bound(imu.begin(), imu.end(), frames.front().t_ns, before);
+  const auto last = std::lower_bound(first, imu.end(), frames.back().t_ns + 1, before);
+  const std::vector<core::ImuSample> samples(first, last);
   const StaticInitialization still = InitializeStatic(samples, calibration, config, gravity_m_s2);
   if (!still.ok) {
     start.reason = "frames still but IMU not: " + still.reason;

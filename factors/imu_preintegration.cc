@@ -182,6 +182,24 @@ void ImuPreintegration::Integrate(const Eigen::Vector3d& gyro_bias,
   preintegrated_ = out;
 }
 
+namespace {
+
+// The body state of an IMU state (the inverse of ImuStateFromBody); `gyro` is the measured
+// rate at that time.
+BodyState BodyFromImuState(const core::SE3d& T_body_imu, const Eigen::Quaterniond& q_world_imu,
+                           const Eigen::Vector3d& p_world_imu, const Eigen::Vector3d& v_world_imu,
+                           const Eigen::Vector3d& gyro, const Eigen::Vector3d& gyro_bias) {
+  const Eigen::Quaterniond q_world_body = q_world_imu * T_body_imu.quaternion().conjugate();
+  const Eigen::Vector3d& p_body_imu = T_body_imu.translation();
+  const Eigen::Vector3d omega_body = T_body_imu.quaternion() * (gyro - gyro_bias);
+  BodyState state;
+  state.T_world_body = core::SE3d(q_world_body, p_world_imu - q_world_body * p_body_imu);
+  state.v_world = v_world_imu - q_world_body * omega_body.cross(p_body_imu);
+  return state;
+}
+
+}  // namespace
+
 BodyState ImuPreintegration::Predict(const BodyState& state_t0, const Eigen::Vector3d& gyro_bias,
                                      const Eigen::Vector3d& accel_bias) const {
   const PreintegratedImu& m = preintegrated_;
@@ -202,14 +220,8 @@ BodyState ImuPreintegration::Predict(const BodyState& state_t0, const Eigen::Vec
       p_world_imu0 + v_world_imu0 * dt + 0.5 * dt * dt * g_world +
       q_world_imu0 * m.CorrectedDeltaPosition(gyro_bias, accel_bias);
 
-  // Invert the rigid-body relations of ImuStateFromBody at t1.
-  const Eigen::Quaterniond q_world_body1 = q_world_imu1 * T_body_imu.quaternion().conjugate();
-  const Eigen::Vector3d& p_body_imu = T_body_imu.translation();
-  const Eigen::Vector3d omega_body1 = T_body_imu.quaternion() * (m.gyro_end - gyro_bias);
-  BodyState state_t1;
-  state_t1.T_world_body = core::SE3d(q_world_body1, p_world_imu1 - q_world_body1 * p_body_imu);
-  state_t1.v_world = v_world_imu1 - q_world_body1 * omega_body1.cross(p_body_imu);
-  return state_t1;
+  return BodyFromImuState(T_body_imu, q_world_imu1, p_world_imu1, v_world_imu1, m.gyro_end,
+                          gyro_bias);
 }
 
 BodyState ImuPreintegration::PredictStart(const BodyState& state_t1,
@@ -233,14 +245,8 @@ BodyState ImuPreintegration::PredictStart(const BodyState& state_t1,
   const Eigen::Vector3d p_world_imu0 =
       p_world_imu1 - v_world_imu0 * dt - 0.5 * dt * dt * g_world -
       q_world_imu0 * m.CorrectedDeltaPosition(gyro_bias, accel_bias);
-
-  const Eigen::Quaterniond q_world_body0 = q_world_imu0 * T_body_imu.quaternion().conjugate();
-  const Eigen::Vector3d& p_body_imu = T_body_imu.translation();
-  const Eigen::Vector3d omega_body0 = T_body_imu.quaternion() * (m.gyro_start - gyro_bias);
-  BodyState state_t0;
-  state_t0.T_world_body = core::SE3d(q_world_body0, p_world_imu0 - q_world_body0 * p_body_imu);
-  state_t0.v_world = v_world_imu0 - q_world_body0 * omega_body0.cross(p_body_imu);
-  return state_t0;
+  return BodyFromImuState(T_body_imu, q_world_imu0, p_world_imu0, v_world_imu0, m.gyro_start,
+                          gyro_bias);
 }
 
 Matrix15d ImuPreintegration::FactorCovariance() const { return preintegrated_.covariance; }

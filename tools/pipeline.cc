@@ -8,12 +8,10 @@
 
 #include "backend/initialization.h"
 #include "core/error.h"
-#include "core/imu_segment.h"
 #include "core/lie.h"
 #include "core/stereo_rectifier.h"
 #include "core/stopwatch.h"
 #include "core/time.h"
-#include "factors/imu_preintegration.h"
 #include "mapping/dense_stereo.h"
 
 namespace perch::tools {
@@ -198,10 +196,25 @@ void Pipeline::StartInertial(const backend::InertialStart& start) {
       core::AngleBetween(start.q_world_visual, Eigen::Quaterniond::Identity()) * 180.0 / M_PI;
 }
 
+core::ImuSegment Pipeline::CutCameraInterval(int64_t t0_ns, int64_t t1_ns) const {
+  return core::CutImuSegment(imu_, t0_ns - time_offset_ns_, t1_ns - time_offset_ns_);
+}
+
+std::optional<factors::ImuPreintegration> Pipeline::Preintegrate(
+    int64_t t0_ns, int64_t t1_ns, const backend::KeyframeState& state) const {
+  try {
+    return factors::ImuPreintegration(CutCameraInterval(t0_ns, t1_ns), rig_.imu,
+                                      config_.backend.factors.imu.preintegration,
+                                      state.gyro_bias_vector(), state.accel_bias_vector());
+  } catch (const core::DegenerateInputError&) {
+    return std::nullopt;
+  }
+}
+
 std::optional<Eigen::Quaterniond> Pipeline::GyroRotation(int64_t t0_ns, int64_t t1_ns) {
   core::ImuSegment segment;
   try {
-    segment = core::CutImuSegment(imu_, t0_ns, t1_ns);
+    segment = CutCameraInterval(t0_ns, t1_ns);
   } catch (const core::DegenerateInputError&) {
     return std::nullopt;
   }
@@ -236,8 +249,7 @@ void Pipeline::ProcessFrame(int64_t t_ns, const frontend::StereoImages& images) 
   input.t_ns = t_ns;
   input.stereo = &rectified;
   if (config_.run.gyro_rotation_prior && last_frame_t_ns_) {
-    input.gyro_rotation_prior =
-        GyroRotation(*last_frame_t_ns_ - time_offset_ns_, t_ns - time_offset_ns_);
+    input.gyro_rotation_prior = GyroRotation(*last_frame_t_ns_, t_ns);
     if (!input.gyro_rotation_prior) ++counters_.frames_without_gyro_prior;
   }
   const Clock::time_point start = Clock::now();
@@ -298,8 +310,7 @@ void Pipeline::AddKeyframe(const frontend::FrameResult& result,
   input.T_world_body_guess = correction * result.T_world_body;
   if (config_.backend.factors.imu.enabled && last_keyframe_t_ns_) {
     try {
-      input.imu = core::CutImuSegment(imu_, *last_keyframe_t_ns_ - time_offset_ns_,
-                                      result.t_ns - time_offset_ns_);
+      input.imu = CutCameraInterval(*last_keyframe_t_ns_, result.t_ns);
       input.imu_time_offset_ns = time_offset_ns_;
     } catch (const core::DegenerateInputError&) {
       ++counters_.keyframes_without_imu_segment;
@@ -430,18 +441,13 @@ std::optional<core::SE3d> Pipeline::DeadReckon(int64_t t_ns) const {
       t_ns <= newest_state_->t_ns) {
     return std::nullopt;
   }
-  try {
-    const factors::ImuPreintegration preintegration(
-        core::CutImuSegment(imu_, newest_state_->t_ns - time_offset_ns_, t_ns - time_offset_ns_),
-        rig_.imu, config_.backend.factors.imu.preintegration, newest_state_->gyro_bias_vector(),
-        newest_state_->accel_bias_vector());
-    return preintegration
-        .Predict({newest_state_->T_world_body(), newest_state_->v_world()},
-                 newest_state_->gyro_bias_vector(), newest_state_->accel_bias_vector())
-        .T_world_body;
-  } catch (const core::DegenerateInputError&) {
-    return std::nullopt;  // the IMU does not cover the interval
-  }
+  const backend::KeyframeState& state = *newest_state_;
+  const auto preintegration = Preintegrate(state.t_ns, t_ns, state);
+  if (!preintegration) return std::nullopt;
+  return preintegration
+      ->Predict({state.T_world_body(), state.v_world()}, state.gyro_bias_vector(),
+                state.accel_bias_vector())
+      .T_world_body;
 }
 
 void Pipeline::DeadReckonBackwards() {
@@ -452,20 +458,14 @@ void Pipeline::DeadReckonBackwards() {
     const auto after = estimates_.lower_bound(std::max(frame.t_ns, first->first));
     if (after == estimates_.end()) continue;
     const backend::KeyframeState& state = after->second;
-    try {
-      const factors::ImuPreintegration preintegration(
-          core::CutImuSegment(imu_, frame.t_ns - time_offset_ns_, state.t_ns - time_offset_ns_),
-          rig_.imu, config_.backend.factors.imu.preintegration, state.gyro_bias_vector(),
-          state.accel_bias_vector());
-      const factors::BodyState start =
-          preintegration.PredictStart({state.T_world_body(), state.v_world()},
-                                      state.gyro_bias_vector(), state.accel_bias_vector());
-      dead_reckoned_frames_.push_back({frame.t_ns, start.T_world_body});
-      frame.pose_source = "imu";
-      ++counters_.frames_dead_reckoned;
-    } catch (const core::DegenerateInputError&) {
-      // The IMU does not cover the interval: the frame keeps no pose.
-    }
+    const auto preintegration = Preintegrate(frame.t_ns, state.t_ns, state);
+    if (!preintegration) continue;  // the IMU does not cover it: the frame keeps no pose
+    const factors::BodyState start =
+        preintegration->PredictStart({state.T_world_body(), state.v_world()},
+                                     state.gyro_bias_vector(), state.accel_bias_vector());
+    dead_reckoned_frames_.push_back({frame.t_ns, start.T_world_body});
+    frame.pose_source = "imu";
+    ++counters_.frames_dead_reckoned;
   }
   std::sort(dead_reckoned_frames_.begin(), dead_reckoned_frames_.end(),
             [](const core::StampedPose& a, const core::StampedPose& b) { return a.t_ns < b.t_ns; });

@@ -60,8 +60,10 @@
 #include "backend/initialization.h"
 #include "backend/sliding_window_smoother.h"
 #include "core/calibration.h"
+#include "core/imu_segment.h"
 #include "core/sensor_types.h"
 #include "core/trajectory.h"
+#include "factors/imu_preintegration.h"
 #include "frontend/visual/stereo_images.h"
 #include "frontend/visual/visual_frontend.h"
 #include "mapping/point_cloud.h"
@@ -189,6 +191,14 @@ class Pipeline {
   // the static test runs, and a failure is not counted).
   void TryInitialize(bool keyframe);
   void StartInertial(const backend::InertialStart& start);
+  // The IMU samples between two camera stamps, in the IMU's clock (minus the time offset).
+  // Throws core::DegenerateInputError when the IMU does not cover them.
+  core::ImuSegment CutCameraInterval(int64_t t0_ns, int64_t t1_ns) const;
+  // That interval preintegrated around `state`'s biases; nullopt when the IMU does not
+  // cover it.
+  std::optional<factors::ImuPreintegration> Preintegrate(int64_t t0_ns, int64_t t1_ns,
+                                                         const backend::KeyframeState& state) const;
+  // Between two camera stamps.
   std::optional<Eigen::Quaterniond> GyroRotation(int64_t t0_ns, int64_t t1_ns);
   void AddKeyframe(const frontend::FrameResult& result, const frontend::StereoImages& rectified);
 

@@ -19,15 +19,7 @@ using test::SyntheticMotion;
 constexpr double kFrameRateHz = 20.0;
 constexpr double kImuRateHz = 200.0;
 
-core::ImuCalibration Imu() {
-  core::ImuCalibration imu;
-  imu.rate_hz = kImuRateHz;
-  imu.gyro_noise_density = 1.6968e-04;
-  imu.gyro_random_walk = 1.9393e-05;
-  imu.accel_noise_density = 2.0e-3;
-  imu.accel_random_walk = 3.0e-3;
-  return imu;
-}
+core::ImuCalibration Imu() { return test::EurocImuCalibration(kImuRateHz); }
 
 InitializationConfig Config() {
   InitializationConfig config;

@@ -33,17 +33,6 @@
 
 namespace perch::test {
 
-// EuRoC's ADIS16448 at 200 Hz.
-inline core::ImuCalibration EurocImuCalibration() {
-  core::ImuCalibration imu;
-  imu.rate_hz = 200.0;
-  imu.gyro_noise_density = 1.6968e-4;
-  imu.gyro_random_walk = 1.9393e-5;
-  imu.accel_noise_density = 2.0e-3;
-  imu.accel_random_walk = 3.0e-3;
-  return imu;
-}
-
 // 640 x 480 pinhole cameras looking down (camera z = -body z), 11 cm stereo baseline.
 inline core::StereoRigCalibration DownwardStereoRig() {
   core::StereoRigCalibration rig;

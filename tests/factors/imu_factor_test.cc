@@ -71,12 +71,7 @@ BodyState TrueState(const SyntheticMotion& motion, int64_t t_ns) {
 // tests).
 ImuPreintegration Preintegrate(const SyntheticMotion& motion, double rate_hz,
                                int64_t shift_ns = 0) {
-  core::ImuCalibration imu;
-  imu.rate_hz = rate_hz;
-  imu.gyro_noise_density = 1.6968e-04;
-  imu.gyro_random_walk = 1.9393e-05;
-  imu.accel_noise_density = 2.0e-3;
-  imu.accel_random_walk = 3.0e-3;
+  core::ImuCalibration imu = test::EurocImuCalibration(rate_hz);
   imu.T_body_imu = kTBodyImu;
   ImuPreintegrationConfig config;
   config.gravity_m_s2 = test::kSyntheticGravity;

@@ -25,17 +25,6 @@ using Vector15d = Eigen::Matrix<double, 15, 1>;
 constexpr int64_t kT0Ns = 300'000'000;    // 0.3 s into the motion
 constexpr int64_t kT1Ns = 1'300'000'000;  // 1 s later
 
-// EuRoC's ADIS16448 noise (V1_01_easy imu0/sensor.yaml).
-core::ImuCalibration EurocImu(double rate_hz) {
-  core::ImuCalibration imu;
-  imu.rate_hz = rate_hz;
-  imu.gyro_noise_density = 1.6968e-04;
-  imu.gyro_random_walk = 1.9393e-05;
-  imu.accel_noise_density = 2.0e-3;
-  imu.accel_random_walk = 3.0e-3;
-  return imu;
-}
-
 ImuPreintegrationConfig SyntheticConfig() {
   ImuPreintegrationConfig config;
   config.gravity_m_s2 = test::kSyntheticGravity;
@@ -80,7 +69,7 @@ constexpr double kMaxPositionError = 1e-5;
 
 void ExpectExactPrediction(const SyntheticMotion& motion, const core::SE3d& T_body_imu,
                            const ImuBiases& biases, const std::string& name) {
-  core::ImuCalibration imu = EurocImu(1000.0);
+  core::ImuCalibration imu = test::EurocImuCalibration(1000.0);
   imu.T_body_imu = T_body_imu;
   const ImuPreintegration preintegration(Segment(motion, kT0Ns, kT1Ns, 1000.0, T_body_imu, biases),
                                          imu, SyntheticConfig(), biases.gyro, biases.accel);
@@ -113,7 +102,7 @@ TEST(ImuPreintegrationTest, ExactWithBodyToImuExtrinsic) {
 
 TEST(ImuPreintegrationTest, PredictStartInvertsPredict) {
   const SyntheticMotion motion = SyntheticMotion::Figure8();
-  core::ImuCalibration imu = EurocImu(200.0);
+  core::ImuCalibration imu = test::EurocImuCalibration(200.0);
   imu.T_body_imu = kTBodyImu;
   const ImuPreintegration preintegration(Segment(motion, kT0Ns, kT1Ns, 200.0, kTBodyImu, kBiases),
                                          imu, SyntheticConfig(), kBiases.gyro, kBiases.accel);
@@ -133,8 +122,8 @@ TEST(ImuPreintegrationTest, ConstantRotationIsExactAtLowRate) {
   const SyntheticMotion motion = SyntheticMotion::ConstantRotation();
   const int64_t t1_ns = kT1Ns + 2'345'678;
   const ImuPreintegration preintegration(Segment(motion, kT0Ns, t1_ns, 200.0, {}, kBiases),
-                                         EurocImu(200.0), SyntheticConfig(), kBiases.gyro,
-                                         kBiases.accel);
+                                         test::EurocImuCalibration(200.0), SyntheticConfig(),
+                                         kBiases.gyro, kBiases.accel);
   const PredictionError error =
       Compare(preintegration.Predict(TrueState(motion, kT0Ns), kBiases.gyro, kBiases.accel),
               TrueState(motion, t1_ns));
@@ -175,7 +164,7 @@ TEST(ImuPreintegrationTest, CovarianceMatchesMonteCarlo) {
   constexpr int kRuns = 4000;
   constexpr double rate_hz = 200.0;
   const SyntheticMotion motion = SyntheticMotion::Figure8();
-  core::ImuCalibration imu = EurocImu(rate_hz);
+  core::ImuCalibration imu = test::EurocImuCalibration(rate_hz);
   imu.gyro_random_walk *= 30.0;
   imu.accel_random_walk *= 30.0;
   const core::ImuSegment clean = Segment(motion, kT0Ns, kT1Ns, rate_hz, {}, kBiases);
@@ -231,7 +220,7 @@ TEST(ImuPreintegrationTest, CovarianceMatchesMonteCarlo) {
 
 TEST(ImuPreintegrationTest, BiasJacobiansMatchNumericDerivatives) {
   const SyntheticMotion motion = SyntheticMotion::Accelerating();
-  core::ImuCalibration imu = EurocImu(200.0);
+  core::ImuCalibration imu = test::EurocImuCalibration(200.0);
   imu.T_body_imu = kTBodyImu;
   const core::ImuSegment segment = Segment(motion, kT0Ns, kT1Ns, 200.0, kTBodyImu, kBiases);
   const ImuPreintegration base(segment, imu, SyntheticConfig(), kBiases.gyro, kBiases.accel);
@@ -265,7 +254,7 @@ TEST(ImuPreintegrationTest, BiasJacobiansMatchNumericDerivatives) {
 TEST(ImuPreintegrationTest, FirstOrderCorrectionApproximatesReintegration) {
   const SyntheticMotion motion = SyntheticMotion::Figure8();
   const core::ImuSegment segment = Segment(motion, kT0Ns, kT1Ns, 200.0, {}, kBiases);
-  const core::ImuCalibration imu = EurocImu(200.0);
+  const core::ImuCalibration imu = test::EurocImuCalibration(200.0);
   ImuPreintegration preintegration(segment, imu, SyntheticConfig(), kBiases.gyro, kBiases.accel);
   const Eigen::Vector3d bg = kBiases.gyro + Eigen::Vector3d(0.004, -0.003, 0.005);
   const Eigen::Vector3d ba = kBiases.accel + Eigen::Vector3d(0.05, 0.04, -0.06);
@@ -298,7 +287,7 @@ TEST(ImuPreintegrationTest, FirstOrderCorrectionApproximatesReintegration) {
 }
 
 TEST(ImuPreintegrationTest, FactorCovarianceCarriesTheBiasRandomWalk) {
-  const core::ImuCalibration imu = EurocImu(200.0);
+  const core::ImuCalibration imu = test::EurocImuCalibration(200.0);
   const ImuPreintegration preintegration(
       Segment(SyntheticMotion::Figure8(), kT0Ns, kT0Ns + 500'000'000, 200.0), imu,
       SyntheticConfig(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
@@ -326,7 +315,7 @@ std::string ConstructionError(const core::ImuSegment& segment, const core::ImuCa
 }
 
 TEST(ImuPreintegrationTest, RejectsUnusableSegmentsAndNoise) {
-  const core::ImuCalibration imu = EurocImu(200.0);
+  const core::ImuCalibration imu = test::EurocImuCalibration(200.0);
   const core::ImuSegment good = Segment(SyntheticMotion::Figure8(), 0, 20'000'000, 200.0);
   ASSERT_EQ(ConstructionError(good, imu), "no error");
 

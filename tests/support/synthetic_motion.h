@@ -17,12 +17,24 @@
 #include <utility>
 #include <vector>
 
+#include "core/calibration.h"
 #include "core/se3.h"
 #include "core/sensor_types.h"
 
 namespace perch::test {
 
 constexpr double kSyntheticGravity = 9.81;
+
+// EuRoC's ADIS16448 noise (V1_01_easy imu0/sensor.yaml) at `rate_hz`, T_body_imu identity.
+inline core::ImuCalibration EurocImuCalibration(double rate_hz = 200.0) {
+  core::ImuCalibration imu;
+  imu.rate_hz = rate_hz;
+  imu.gyro_noise_density = 1.6968e-4;
+  imu.gyro_random_walk = 1.9393e-5;
+  imu.accel_noise_density = 2.0e-3;
+  imu.accel_random_walk = 3.0e-3;
+  return imu;
+}
 
 // f(t) = c0 + c1 t + c2 t^2 + c3 t^3 + sum_k amplitude_k sin(frequency_k t + phase_k).
 struct ScalarProfile {
