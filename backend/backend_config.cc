@@ -116,6 +116,9 @@ void BackendConfig::Validate() const {
   // A VIO window without IMU needs the visual factors; an empty graph cannot be solved.
   core::RequireConfig(factors.visual.enabled || factors.imu.enabled || factors.icp.enabled,
                       "factors", "enable at least one of visual, imu, icp");
+  // The covariances are the window's; the batch would replace the estimates they belong to.
+  core::RequireConfig(!(window.covariance && batch.enabled), "window.covariance",
+                      "is for the sliding window; switch batch.enabled off");
 }
 
 }  // namespace perch::backend

@@ -187,12 +187,16 @@ struct WindowConfig {
   bool marginalization = true;
   // First-estimate Jacobians for states connected to the marginalization prior.
   bool first_estimate_jacobians = true;
+  // Marginal covariance of each keyframe's pose and velocity just before it leaves the
+  // window (for consistency studies): one sparse covariance computation per keyframe.
+  bool covariance = false;
 
   template <class V>
   void Visit(V& v) {
     v("size", size);
     v("marginalization", marginalization);
     v("first_estimate_jacobians", first_estimate_jacobians);
+    v("covariance", covariance);
   }
   void Validate() const;
 };

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <iterator>
+#include <limits>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -646,21 +647,36 @@ void KeyframeGraph::Restore(const Snapshot& snapshot) {
   }
 }
 
-std::optional<core::Matrix6d> KeyframeGraph::PoseCovariance(int64_t t_ns) {
-  double* pose = keyframes_.at(t_ns).state.pose.data();
+std::optional<factors::Matrix9d> KeyframeGraph::StateCovariance(int64_t t_ns) {
+  KeyframeState& state = keyframes_.at(t_ns).state;
+  double* pose = state.pose.data();
+  double* velocity = state.velocity.data();
+  std::vector<std::pair<const double*, const double*>> blocks = {{pose, pose}};
+  if (uses_imu()) blocks.insert(blocks.end(), {{pose, velocity}, {velocity, velocity}});
   ceres::Covariance::Options options;
   options.num_threads = 1;
   ceres::Covariance covariance(options);
-  const std::vector<std::pair<const double*, const double*>> blocks = {{pose, pose}};
   if (!covariance.Compute(blocks, &graph_.problem())) return std::nullopt;
-  RowMajorMatrix6d solver_covariance;
-  if (!covariance.GetCovarianceBlockInTangentSpace(pose, pose, solver_covariance.data())) {
+  RowMajorMatrix6d pose_pose;
+  if (!covariance.GetCovarianceBlockInTangentSpace(pose, pose, pose_pose.data())) {
     return std::nullopt;
   }
+  factors::Matrix9d result = factors::Matrix9d::Constant(std::numeric_limits<double>::quiet_NaN());
   // Ceres' quaternion tangent rotates by twice its value (factors/pose_manifold.h).
   core::Vector6d scale;
   scale << 1, 1, 1, 2, 2, 2;
-  return core::Matrix6d(scale.asDiagonal() * solver_covariance * scale.asDiagonal());
+  result.topLeftCorner<6, 6>() = scale.asDiagonal() * pose_pose * scale.asDiagonal();
+  if (!uses_imu()) return result;
+  Eigen::Matrix<double, 6, 3, Eigen::RowMajor> pose_velocity;
+  Eigen::Matrix<double, 3, 3, Eigen::RowMajor> velocity_velocity;
+  if (!covariance.GetCovarianceBlockInTangentSpace(pose, velocity, pose_velocity.data()) ||
+      !covariance.GetCovarianceBlock(velocity, velocity, velocity_velocity.data())) {
+    return std::nullopt;
+  }
+  result.topRightCorner<6, 3>() = scale.asDiagonal() * pose_velocity;
+  result.bottomLeftCorner<3, 6>() = result.topRightCorner<6, 3>().transpose();
+  result.bottomRightCorner<3, 3>() = velocity_velocity;
+  return result;
 }
 
 void KeyframeGraph::SetSourceEnabled(FactorSource source, bool enabled) {

@@ -85,9 +85,10 @@ class KeyframeGraph {
   Snapshot TakeSnapshot();
   void Restore(const Snapshot& snapshot);
 
-  // Marginal covariance of a keyframe pose in the pose tangent [dp (world), dtheta (world,
-  // left)], from ceres::Covariance on the current problem. Nullopt when not computable.
-  std::optional<core::Matrix6d> PoseCovariance(int64_t t_ns);
+  // Marginal covariance of a keyframe's pose and velocity in the tangent [dp (world),
+  // dtheta (world, left), dv (world)], from ceres::Covariance on the current problem;
+  // without the IMU the velocity rows and columns are NaN. Nullopt when not computable.
+  std::optional<factors::Matrix9d> StateCovariance(int64_t t_ns);
 
   size_t NumKeyframes() const { return keyframes_.size(); }
   bool HasKeyframe(int64_t t_ns) const { return keyframes_.count(t_ns) > 0; }

@@ -47,10 +47,14 @@ UpdateReport SlidingWindowSmoother::AddKeyframe(const KeyframeInput& input,
   graph_.ReintegrateImu();
 
   if (static_cast<int>(graph_.NumKeyframes()) > config_.window.size) {
+    if (config_.window.covariance) {
+      report.marginalized_covariance = graph_.StateCovariance(graph_.Oldest().t_ns);
+    }
     const auto marginalization_start = std::chrono::steady_clock::now();
     report.marginalized = graph_.RemoveOldestKeyframe(config_.window.marginalization,
                                                       config_.window.first_estimate_jacobians);
     report.marginalization_time_s = SecondsSince(marginalization_start);
+    report.new_oldest = graph_.Oldest();
   }
   return report;
 }

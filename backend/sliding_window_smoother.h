@@ -38,8 +38,13 @@ struct UpdateReport {
   double final_cost = 0.0;
   double solve_time_s = 0.0;
   double marginalization_time_s = 0.0;
-  // The keyframe that left the window in this update, with its final estimate.
+  // The keyframe that left the window in this update, with its final estimate, and with
+  // backend.window.covariance its marginal covariance just before it left (see
+  // KeyframeGraph::StateCovariance).
   std::optional<KeyframeState> marginalized;
+  std::optional<factors::Matrix9d> marginalized_covariance;
+  // The oldest keyframe left in the window right after that, at its estimate then.
+  std::optional<KeyframeState> new_oldest;
 };
 
 class SlidingWindowSmoother {
@@ -62,9 +67,11 @@ class SlidingWindowSmoother {
   const KeyframeState& Latest() const { return graph_.Newest(); }
   bool empty() const { return graph_.NumKeyframes() == 0; }
   std::vector<LandmarkState> Landmarks() const { return graph_.Landmarks(); }
-  // Marginal covariance of a window keyframe's pose, pose tangent [dp, dtheta] (see
-  // KeyframeGraph::PoseCovariance).
-  std::optional<core::Matrix6d> PoseCovariance(int64_t t_ns) { return graph_.PoseCovariance(t_ns); }
+  // Marginal covariance of a window keyframe's pose and velocity, tangent [dp, dtheta, dv]
+  // (see KeyframeGraph::StateCovariance).
+  std::optional<factors::Matrix9d> StateCovariance(int64_t t_ns) {
+    return graph_.StateCovariance(t_ns);
+  }
 
   const HealthCounters& counters() const { return graph_.counters(); }
   // The camera-IMU time offset estimate [s] (backend.factors.time_offset).

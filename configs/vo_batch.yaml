@@ -16,7 +16,9 @@ backend:
   factors:
     visual:
       enabled: true
-      pixel_sigma_scale: 1.0
+      # The frontend sigmas (1 px corners) x 0.15: consistent (NEES 6) on simulated images;
+      # calibrate a real camera by the NEES of a flight with ground truth (docs/vio.md).
+      pixel_sigma_scale: 0.15
       min_observing_keyframes: 2
       loss:
         type: huber

@@ -158,7 +158,7 @@ void Pipeline::StartInertial(const backend::InertialStart& start) {
       if (relative.T_world_from) relative.T_world_from = T_world_visual * *relative.T_world_from;
     }
     const backend::UpdateReport report = inertial->AddKeyframe(input, state);
-    if (report.marginalized) RecordEstimate(*report.marginalized);
+    RecordMarginalized(report);
   }
   visual_start_health_ = window_->counters();
   window_ = std::move(inertial);
@@ -169,6 +169,14 @@ void Pipeline::StartInertial(const backend::InertialStart& start) {
   for (auto& [t_ns, estimate] : estimates_) {
     estimate.SetPose(T_world_visual * estimate.T_world_body());
     if (icp_) icp_->SetFinalPose(t_ns, estimate.T_world_body());
+  }
+  for (auto& [t_ns, anchor] : anchors_) anchor.T_world_body = T_world_visual * anchor.T_world_body;
+  // The visual window has no velocities: only the pose block turns.
+  Eigen::Matrix<double, 6, 6> rotate = Eigen::Matrix<double, 6, 6>::Zero();
+  rotate.topLeftCorner<3, 3>() = rotate.bottomRightCorner<3, 3>() = R_world_visual;
+  for (auto& [t_ns, covariance] : covariances_) {
+    covariance.topLeftCorner<6, 6>() =
+        rotate * covariance.topLeftCorner<6, 6>() * rotate.transpose();
   }
   for (backend::KeyframeInput& input : accepted_inputs_) {
     if (input.T_world_body_guess)
@@ -406,7 +414,7 @@ void Pipeline::ApplyKeyframeJob(KeyframeJob job) {
     icp_log_.push_back(std::move(icp));
   }
   if (job.report.marginalized) {
-    RecordEstimate(*job.report.marginalized);
+    RecordMarginalized(job.report);
     visual_inputs_.erase(job.report.marginalized->t_ns);
   }
   if (job.newest) newest_state_ = job.newest;
@@ -471,16 +479,46 @@ void Pipeline::DeadReckonBackwards() {
             [](const core::StampedPose& a, const core::StampedPose& b) { return a.t_ns < b.t_ns; });
 }
 
-void Pipeline::RecordEstimate(const backend::KeyframeState& state) {
+void Pipeline::RecordEstimate(const backend::KeyframeState& state,
+                              const std::optional<factors::Matrix9d>& covariance) {
   estimates_[state.t_ns] = state;
+  if (covariance) covariances_[state.t_ns] = *covariance;
+}
+
+void Pipeline::RecordMarginalized(const backend::UpdateReport& report) {
+  if (!report.marginalized) return;
+  RecordEstimate(*report.marginalized, report.marginalized_covariance);
+  if (report.new_oldest) {
+    anchors_[report.marginalized->t_ns] = {report.new_oldest->t_ns,
+                                           report.new_oldest->T_world_body()};
+  }
+}
+
+void Pipeline::LevelPastKeyframes() {
+  const auto gauge = estimates_.lower_bound(initialization_.first_keyframe_t_ns);
+  if (gauge == estimates_.end()) return;
+  window_estimates_ = estimates_;
+  std::map<int64_t, core::SE3d> poses;
+  for (const auto& [t_ns, state] : estimates_) poses[t_ns] = state.T_world_body();
+  const std::map<int64_t, core::SE3d> leveling =
+      LevelingCorrections(poses, anchors_, gauge->second.T_world_body().translation());
+  for (auto& [t_ns, state] : estimates_) {
+    const core::SE3d& correction = leveling.at(t_ns);
+    state.SetPose(correction * state.T_world_body());
+    state.SetVelocity(correction.quaternion() * state.v_world());
+  }
 }
 
 void Pipeline::Finish() {
   JoinKeyframeJob();
-  for (const backend::KeyframeState& k : window_->WindowKeyframes()) RecordEstimate(k);
+  for (const backend::KeyframeState& k : window_->WindowKeyframes()) {
+    RecordEstimate(
+        k, config_.backend.window.covariance ? window_->StateCovariance(k.t_ns) : std::nullopt);
+  }
   if (config_.backend.factors.time_offset.enabled && initialization_.done) {
     time_offset_ns_ = core::SecondsToNs(window_->time_offset_s());
   }
+  if (config_.run.level_past_keyframes && initialization_.done) LevelPastKeyframes();
   if (config_.backend.batch.enabled) RunBatch();
   DeadReckonBackwards();
   // Outputs in the IMU's clock (the header comment).

@@ -67,6 +67,7 @@
 #include "frontend/visual/stereo_images.h"
 #include "frontend/visual/visual_frontend.h"
 #include "mapping/point_cloud.h"
+#include "tools/keyframe_leveling.h"
 #include "tools/map_fusion.h"
 #include "tools/pipeline_config.h"
 #include "tools/stage_timings.h"
@@ -162,6 +163,14 @@ class Pipeline {
   // After Finish(): every keyframe's final state (velocity and biases stay at their
   // initial values in visual-only pipelines).
   const std::map<int64_t, backend::KeyframeState>& keyframe_states() const { return estimates_; }
+  // With backend.window.covariance: each keyframe's marginal covariance [dp, dtheta, dv] at
+  // its final window estimate, by camera stamp (see keyframe_states()).
+  const std::map<int64_t, factors::Matrix9d>& keyframe_covariances() const { return covariances_; }
+  // The window's estimates as they left it (what the covariances belong to), before
+  // run.level_past_keyframes.
+  const std::map<int64_t, backend::KeyframeState>& window_keyframe_states() const {
+    return window_estimates_.empty() ? estimates_ : window_estimates_;
+  }
   const std::vector<FrameLog>& frame_log() const { return frame_log_; }
   const std::vector<IcpLog>& icp_log() const { return icp_log_; }
   const PipelineCounters& counters() const { return counters_; }
@@ -223,7 +232,12 @@ class Pipeline {
   void AlignKeyframe(KeyframeJob* job);
   void ApplyKeyframeJob(KeyframeJob job);
   void JoinKeyframeJob();
-  void RecordEstimate(const backend::KeyframeState& state);
+  void RecordEstimate(const backend::KeyframeState& state,
+                      const std::optional<factors::Matrix9d>& covariance);
+  // A marginalization's keyframe and its covariance (UpdateReport).
+  void RecordMarginalized(const backend::UpdateReport& report);
+  // run.level_past_keyframes (tools/keyframe_leveling.h).
+  void LevelPastKeyframes();
   // The body pose at t_ns predicted with the IMU from the window's newest keyframe, when the
   // visual-inertial window runs and the IMU covers the interval.
   std::optional<core::SE3d> DeadReckon(int64_t t_ns) const;
@@ -262,6 +276,10 @@ class Pipeline {
   std::optional<int64_t> last_keyframe_t_ns_;            // last keyframe the window accepted
   std::vector<backend::KeyframeInput> accepted_inputs_;  // for the batch smoother
   std::map<int64_t, backend::KeyframeState> estimates_;  // final window estimate per keyframe
+  std::map<int64_t, factors::Matrix9d> covariances_;     // and its covariance, when asked for
+  // The online estimates, when LevelPastKeyframes changed estimates_ (for the NEES).
+  std::map<int64_t, backend::KeyframeState> window_estimates_;
+  std::map<int64_t, LevelingAnchor> anchors_;  // by marginalized keyframe
 
   core::Trajectory frames_;
   core::Trajectory dead_reckoned_frames_;

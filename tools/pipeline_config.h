@@ -33,12 +33,19 @@ struct RunConfig {
   // (or before the next keyframe, if sooner). 0: all on one thread, the frontend waiting
   // for each update. Results do not depend on thread timing, only on this number.
   int backend_lag_frames = 3;
+  // IMU pipelines: a keyframe leaves the window with the gravity direction known then; the
+  // tilt the window learns later (accelerometer bias and tilt separate only when the
+  // heading changes) is applied back to it at the end, as a smoother would
+  // (Pipeline::LevelPastKeyframes). Keyframe outputs and the map use it; the frames and
+  // the NEES keep the online estimates.
+  bool level_past_keyframes = true;
 
   template <class V>
   void Visit(V& v) {
     v("gyro_rotation_prior", gyro_rotation_prior);
     v("build_map", build_map);
     v("backend_lag_frames", backend_lag_frames);
+    v("level_past_keyframes", level_past_keyframes);
   }
   void Validate() const {
     core::RequireConfig(backend_lag_frames >= 0, "backend_lag_frames",

@@ -7,6 +7,9 @@
 //   trajectory_frames_imu.tum those frames dead-reckoned with the IMU (when there are any)
 //   trajectory_keyframes.tum  every keyframe's final estimate
 //   keyframe_states.csv       every keyframe's final state: pose, velocity, biases
+//   keyframe_covariances.csv  with backend.window.covariance: each keyframe's marginal
+//                             covariance of pose and velocity (tools/keyframe_nees.h)
+//   keyframe_nees.csv         and with ground truth its NEES; report.json's consistency
 //   frames.csv                per frame: tracking status, keyframe reason, feature counts,
 //                             alignment residual, frontend time
 //   icp.csv                   per alignment (ICP pipelines: sequential, loop closure):
@@ -48,6 +51,7 @@
 #include "core/trajectory_io.h"
 #include "tools/command.h"
 #include "tools/eval_command.h"
+#include "tools/keyframe_nees.h"
 #include "tools/map_report.h"
 #include "tools/pipeline.h"
 #include "tools/pipeline_config.h"
@@ -78,6 +82,8 @@ constexpr const char* kOutputs[] = {"trajectory_frames.tum",
                                     "trajectory_frames_imu.tum",
                                     "trajectory_keyframes.tum",
                                     "keyframe_states.csv",
+                                    "keyframe_covariances.csv",
+                                    "keyframe_nees.csv",
                                     "frames.csv",
                                     "config.yaml",
                                     "report.json",
@@ -293,6 +299,52 @@ Json InitializationJson(const Pipeline& pipeline, const core::EurocDataset& data
   return json;
 }
 
+// With backend.window.covariance and a ground truth: the keyframes' NEES, written to
+// keyframe_nees.csv and summarized for the report (null otherwise).
+Json ConsistencyJson(const Pipeline& pipeline, const core::EurocDataset& dataset,
+                     const fs::path& out_dir) {
+  if (!pipeline.config().backend.window.covariance || !dataset.has_ground_truth()) return nullptr;
+  std::vector<core::GroundTruthState> truth;
+  core::GroundTruthCsvReader reader = dataset.ReadGroundTruth();
+  core::GroundTruthState row;
+  while (reader.Next(&row)) truth.push_back(row);
+  NeesOptions options;
+  options.gravity_aligned = pipeline.initialization().done;
+  options.first_t_ns = options.gravity_aligned ? pipeline.initialization().first_keyframe_t_ns : 0;
+  options.time_offset_ns = pipeline.time_offset_ns();
+  std::vector<KeyframeNees> nees;
+  try {
+    nees = KeyframeNeesAgainstTruth(pipeline.window_keyframe_states(),
+                                    pipeline.keyframe_covariances(), truth, options);
+  } catch (const core::InputError& e) {
+    return {{"unavailable", e.what()}};
+  }
+  core::WriteFileAtomic(out_dir / "keyframe_nees.csv", KeyframeNeesCsv(nees));
+  const NeesSummary summary = SummarizeNees(nees);
+  const auto finite = [](double value) { return std::isfinite(value) ? Json(value) : Json(); };
+  return {{"keyframes", summary.keyframes},
+          {"tied_at", options.gravity_aligned ? "first visual-inertial keyframe, position and yaw"
+                                              : "first keyframe, pose"},
+          {"mean_nees_pose", finite(summary.mean_pose)},
+          {"mean_nees_position", finite(summary.mean_position)},
+          {"mean_nees_rotation", finite(summary.mean_rotation)},
+          {"mean_nees_velocity", finite(summary.mean_velocity)}};
+}
+
+std::string ConsistencyText(const Json& consistency) {
+  if (consistency.is_null()) return "";
+  if (consistency.contains("unavailable")) {
+    return "consistency: " + consistency["unavailable"].get<std::string>() + "\n";
+  }
+  const auto value = [](const Json& v) { return v.is_null() ? "-" : Fixed(v, 2); };
+  return "consistency over " + consistency["keyframes"].dump() + " keyframes (truth tied at the " +
+         consistency["tied_at"].get<std::string>() + "): mean NEES pose " +
+         value(consistency["mean_nees_pose"]) + " (ideal 6; position " +
+         value(consistency["mean_nees_position"]) + ", rotation " +
+         value(consistency["mean_nees_rotation"]) + "), velocity " +
+         value(consistency["mean_nees_velocity"]) + " (ideal 3)\n";
+}
+
 // ATE of each evaluated trajectory, from perch eval's report.
 Json MetricsSummary(const Json& eval) {
   Json summary = Json::object();
@@ -437,6 +489,7 @@ std::string ReportText(const Json& report) {
     out << "  dropped keyframe " << rejection.get<std::string>() << "\n";
   }
   out << InitializationText(report["initialization"]);
+  if (report.contains("consistency")) out << ConsistencyText(report["consistency"]);
   if (!c["icp_outcomes"].empty()) {
     out << "icp alignments:";
     for (const auto& [outcome, n] : c["icp_outcomes"].items()) out << " " << outcome << " " << n;
@@ -527,6 +580,11 @@ int RunRun(const RunOptions& options) {
   core::WriteTumTrajectory(out_dir / "trajectory_keyframes.tum", pipeline.keyframes());
   core::WriteFileAtomic(out_dir / "keyframe_states.csv",
                         KeyframeStatesCsv(pipeline.keyframe_states(), pipeline.time_offset_ns()));
+  if (config.backend.window.covariance) {
+    core::WriteFileAtomic(
+        out_dir / "keyframe_covariances.csv",
+        KeyframeCovariancesCsv(pipeline.keyframe_covariances(), pipeline.time_offset_ns()));
+  }
   core::WriteFileAtomic(out_dir / "frames.csv", FrameLogCsv(pipeline.frame_log()));
   if (config.icp.enabled) core::WriteFileAtomic(out_dir / "icp.csv", IcpLogCsv(pipeline.icp_log()));
   core::WriteFileAtomic(out_dir / "config.yaml", core::ConfigToYaml(config));
@@ -567,7 +625,9 @@ int RunRun(const RunOptions& options) {
                                *alignment_mode, sim::ReadLandingTruth(truth_dir));
     }
   }
-  const Json report = ReportJson(options, pipeline, run, dataset, metrics, map);
+  Json report = ReportJson(options, pipeline, run, dataset, metrics, map);
+  const Json consistency = ConsistencyJson(pipeline, dataset, out_dir);
+  if (!consistency.is_null()) report["consistency"] = consistency;
   core::WriteFileAtomic(out_dir / "report.json", report.dump(2) + "\n");
   const std::string text = ReportText(report);
   core::WriteFileAtomic(out_dir / "report.md", "# perch run\n\n```\n" + text + "```\n");

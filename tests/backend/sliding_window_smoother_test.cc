@@ -154,26 +154,38 @@ TEST(SlidingWindowSmootherTest, DeterministicModeRepeatsBitForBit) {
   }
 }
 
-TEST(SlidingWindowSmootherTest, FinalPoseNeesIsConsistent) {
+TEST(SlidingWindowSmootherTest, FinalPoseAndVelocityNeesAreConsistent) {
   const BackendConfig config;
   constexpr int kRuns = 5;
-  double nees_sum = 0.0;
+  double pose_nees_sum = 0.0;
+  double velocity_nees_sum = 0.0;
   for (uint32_t seed = 11; seed < 11 + kRuns; ++seed) {
     const test::SyntheticVio flight = MakeFlight(seed, 2.0);
     WindowRun window = RunWindow(flight, config, seed);
     const KeyframeState& estimate = window.smoother->Latest();
-    const std::optional<core::Matrix6d> covariance = window.smoother->PoseCovariance(estimate.t_ns);
+    const std::optional<factors::Matrix9d> covariance =
+        window.smoother->StateCovariance(estimate.t_ns);
     ASSERT_TRUE(covariance.has_value());
     // Error in the pose tangent: truth = (p + dp, Exp(dtheta) q).
-    const core::Vector6d error =
+    const core::Vector6d pose_error =
         factors::PoseMinus(flight.truth.back().pose.data(), estimate.pose.data());
-    const double nees = factors::MahalanobisSquared(*covariance, error);
-    std::printf("seed %u: NEES %.2f\n", seed, nees);
-    nees_sum += nees;
+    const Eigen::Vector3d velocity_error = flight.truth.back().v_world() - estimate.v_world();
+    const double pose_nees =
+        factors::MahalanobisSquared(covariance->topLeftCorner<6, 6>(), pose_error);
+    const double velocity_nees =
+        factors::MahalanobisSquared(covariance->bottomRightCorner<3, 3>(), velocity_error);
+    std::printf("seed %u: NEES pose %.2f, velocity %.2f\n", seed, pose_nees, velocity_nees);
+    pose_nees_sum += pose_nees;
+    velocity_nees_sum += velocity_nees;
   }
-  const double mean_nees = nees_sum / kRuns;
-  std::printf("mean NEES of the final pose over %d runs: %.2f (ideal 6)\n", kRuns, mean_nees);
-  EXPECT_LT(mean_nees, 3.0 * 6.0);
+  const double pose_mean = pose_nees_sum / kRuns;
+  const double velocity_mean = velocity_nees_sum / kRuns;
+  std::printf(
+      "mean NEES of the final state over %d runs: pose %.2f (ideal 6), velocity %.2f "
+      "(ideal 3)\n",
+      kRuns, pose_mean, velocity_mean);
+  EXPECT_LT(pose_mean, 3.0 * 6.0);
+  EXPECT_LT(velocity_mean, 3.0 * 3.0);
 }
 
 }  // namespace
