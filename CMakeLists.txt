@@ -13,6 +13,7 @@ endif()
 option(PERCH_WERROR "Treat warnings as errors (on in CI)" OFF)
 option(PERCH_BUILD_TESTS "Build the test suite" ON)
 option(PERCH_BUILD_BENCHMARKS "Build Google Benchmark programs" ON)
+option(PERCH_BUILD_FUZZERS "Build the libFuzzer targets (clang only; see scripts/fuzz.sh)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wno-deprecated-copy)
 if(PERCH_WERROR)

@@ -12,13 +12,18 @@ namespace perch::core {
 
 AtomicFileWriter::AtomicFileWriter(std::filesystem::path path, bool binary)
     : path_(std::move(path)) {
+  // Errors name the file the user asked for; the temporary is an implementation detail.
+  std::error_code ignored;
+  if (std::filesystem::is_directory(path_, ignored)) {
+    throw OutputError("cannot write " + path_.string() + ": it is a folder");
+  }
   tmp_path_ = path_;
   tmp_path_ += ".tmp." + std::to_string(::getpid());
   std::ios::openmode mode = std::ios::out | std::ios::trunc;
   if (binary) mode |= std::ios::binary;
   stream_.open(tmp_path_, mode);
   if (!stream_) {
-    throw OutputError("cannot create " + tmp_path_.string() + ": " + std::strerror(errno));
+    throw OutputError("cannot write " + path_.string() + ": " + std::strerror(errno));
   }
 }
 
@@ -40,8 +45,7 @@ void AtomicFileWriter::Commit() {
   std::error_code ec;
   std::filesystem::rename(tmp_path_, path_, ec);
   if (ec) {
-    throw OutputError("cannot rename " + tmp_path_.string() + " to " + path_.string() + ": " +
-                      ec.message());
+    throw OutputError("cannot write " + path_.string() + ": " + ec.message());
   }
   committed_ = true;
 }

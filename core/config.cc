@@ -10,6 +10,8 @@
 #include <set>
 #include <sstream>
 
+#include "core/input_file.h"
+
 namespace perch::core {
 namespace {
 
@@ -296,8 +298,7 @@ std::string ConfigWriter::Finish() {
 }
 
 std::string ReadTextFile(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError("cannot open " + path.string());
+  std::ifstream in = OpenInputFile(path, std::ios::binary);
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw InputError("cannot read " + path.string());

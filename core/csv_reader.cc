@@ -1,10 +1,12 @@
 #include "core/csv_reader.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <sstream>
 
 #include "core/error.h"
+#include "core/input_file.h"
 
 namespace perch::core {
 namespace {
@@ -30,9 +32,7 @@ bool IsBlankOrComment(std::string_view s) {
 }  // namespace
 
 CsvReader::CsvReader(std::filesystem::path path, Delimiter delimiter)
-    : path_(std::move(path)), delimiter_(delimiter), stream_(path_) {
-  if (!stream_) throw InputError("cannot open " + path_.string());
-}
+    : path_(std::move(path)), delimiter_(delimiter), stream_(OpenInputFile(path_)) {}
 
 bool CsvReader::Next() {
   while (std::getline(stream_, text_)) {
@@ -140,12 +140,16 @@ const char* RejectKindName(RejectKind kind) {
       return "bad number";
     case RejectKind::kNonFinite:
       return "non-finite number";
+    case RejectKind::kOutOfRange:
+      return "out-of-range number";
     case RejectKind::kNonIncreasingTime:
       return "non-increasing timestamp";
     case RejectKind::kDuplicateTime:
       return "duplicate timestamp";
     case RejectKind::kMissingFile:
       return "missing file";
+    case RejectKind::kUnreadableImage:
+      return "unreadable image";
     case RejectKind::kPathOutsideDataset:
       return "path outside dataset";
     case RejectKind::kUnpaired:
@@ -158,11 +162,13 @@ const char* RejectKindName(RejectKind kind) {
 
 void RowRejects::Reject(RejectKind kind, const std::string& location, const std::string& what,
                         const std::string& expected, const std::string& got) {
+  Reject(kind, location + ": " + what + " (expected " + expected + ", got " + got + ")");
+}
+
+void RowRejects::Reject(RejectKind kind, const std::string& message) {
   ++rejected_;
   ++counts_[static_cast<size_t>(kind)];
-  if (messages_.size() < kMaxMessages) {
-    messages_.push_back(location + ": " + what + " (expected " + expected + ", got " + got + ")");
-  }
+  if (messages_.size() < kMaxMessages) messages_.push_back(message);
 }
 
 double RowRejects::RejectedFraction() const {
@@ -187,8 +193,9 @@ std::string RowRejects::Summary() const {
   return out.str();
 }
 
-void RowRejects::Enforce(double max_rejected_fraction, bool strict) const {
-  const bool too_many = RejectedFraction() > max_rejected_fraction;
+void RowRejects::Enforce(double max_rejected_fraction, bool strict, size_t total_rows) const {
+  const double total = static_cast<double>(std::max(total_rows, accepted_ + rejected_));
+  const bool too_many = static_cast<double>(rejected_) > max_rejected_fraction * total;
   if (rejected_ == 0 || (!strict && !too_many)) return;
   std::ostringstream out;
   out << Summary() << "; "
@@ -209,11 +216,17 @@ bool ReadNumericRow(const CsvReader& reader, size_t expected_columns, size_t fir
   }
   values->assign(fields.size(), 0.0);
   for (size_t i = first_column; i < fields.size(); ++i) {
-    const ParseStatus status = ParseFiniteDouble(fields[i], &(*values)[i]);
+    ParseStatus status = ParseFiniteDouble(fields[i], &(*values)[i]);
+    if (status == ParseStatus::kOk && std::abs((*values)[i]) > kMaxAbsTableValue) {
+      status = ParseStatus::kOutOfRange;
+    }
     if (status == ParseStatus::kOk) continue;
     const std::string column = "column " + std::to_string(i + 1);
     const std::string got = "'" + std::string(fields[i]) + "'";
-    if (status == ParseStatus::kNonFinite) {
+    if (status == ParseStatus::kOutOfRange) {
+      rejects->Reject(RejectKind::kOutOfRange, reader.Location(), "value out of range in " + column,
+                      "a magnitude of at most 1e9", got);
+    } else if (status == ParseStatus::kNonFinite) {
       rejects->Reject(RejectKind::kNonFinite, reader.Location(), "non-finite value in " + column,
                       "a finite number", got);
     } else {
@@ -225,18 +238,18 @@ bool ReadNumericRow(const CsvReader& reader, size_t expected_columns, size_t fir
   return true;
 }
 
-bool CheckIncreasingTime(const CsvReader& reader, int64_t t_ns, bool* has_last, int64_t* last_t_ns,
+bool CheckIncreasingTime(const CsvReader& reader, int64_t t_ns, TimeOrder* order,
                          RowRejects* rejects) {
-  if (*has_last && t_ns <= *last_t_ns) {
-    const bool duplicate = t_ns == *last_t_ns;
-    rejects->Reject(duplicate ? RejectKind::kDuplicateTime : RejectKind::kNonIncreasingTime,
-                    reader.Location(),
-                    duplicate ? "duplicate timestamp" : "non-increasing timestamp",
-                    "> " + std::to_string(*last_t_ns), std::to_string(t_ns));
+  if (order->has_last && t_ns <= order->last_t_ns) {
+    const bool duplicate = t_ns == order->last_t_ns;
+    rejects->Reject(
+        duplicate ? RejectKind::kDuplicateTime : RejectKind::kNonIncreasingTime, reader.Location(),
+        duplicate ? "duplicate timestamp" : "non-increasing timestamp",
+        "> " + std::to_string(order->last_t_ns) + " of line " + std::to_string(order->last_line),
+        std::to_string(t_ns));
     return false;
   }
-  *has_last = true;
-  *last_t_ns = t_ns;
+  *order = {true, t_ns, reader.line()};
   return true;
 }
 

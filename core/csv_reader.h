@@ -55,9 +55,11 @@ enum class RejectKind {
   kColumnCount,
   kBadNumber,
   kNonFinite,
+  kOutOfRange,
   kNonIncreasingTime,
   kDuplicateTime,
   kMissingFile,
+  kUnreadableImage,
   kPathOutsideDataset,
   kUnpaired,
   kCount  // number of kinds, not a kind
@@ -75,6 +77,8 @@ class RowRejects {
   // `location` is "file:line"; message becomes "location: what (expected X, got Y)".
   void Reject(RejectKind kind, const std::string& location, const std::string& what,
               const std::string& expected, const std::string& got);
+  // With a message composed elsewhere (an InputError's what()).
+  void Reject(RejectKind kind, const std::string& message);
 
   size_t accepted() const { return accepted_; }
   size_t rejected() const { return rejected_; }
@@ -86,8 +90,10 @@ class RowRejects {
   // One line: "name: N rows accepted, M rejected (K column count, ...)".
   std::string Summary() const;
   // Throws InputError with the summary and messages when any row was rejected in strict
-  // mode, or when more than `max_rejected_fraction` of the rows were rejected.
-  void Enforce(double max_rejected_fraction, bool strict) const;
+  // mode, or when more than `max_rejected_fraction` of the rows were rejected. A table
+  // checked while it is being read passes its final size as `total_rows`, so that the
+  // fraction is over the whole table.
+  void Enforce(double max_rejected_fraction, bool strict, size_t total_rows = 0) const;
 
  private:
   std::string name_;
@@ -97,15 +103,30 @@ class RowRejects {
   std::vector<std::string> messages_;
 };
 
+// Largest magnitude of a value in a numeric row. Positions, velocities, quaternions, IMU
+// readings and biases all stay far below it (the Earth's radius is 6.4e6 m), and squares
+// and sums of such values cannot overflow, so metrics computed from them stay finite.
+constexpr double kMaxAbsTableValue = 1e9;
+
 // Reads fields [first_column, expected_columns) of the current row into `values` (which
-// gets expected_columns entries; skipped leading ones are 0). All must be finite numbers.
-// Rejects the row and returns false on a wrong column count or a bad number.
+// gets expected_columns entries; skipped leading ones are 0). All must be finite numbers
+// of magnitude at most kMaxAbsTableValue. Rejects the row and returns false on a wrong
+// column count or a bad number.
 bool ReadNumericRow(const CsvReader& reader, size_t expected_columns, size_t first_column,
                     std::vector<double>* values, RowRejects* rejects);
 
-// Checks that `t_ns` follows `last_t_ns` strictly; rejects the row otherwise. `last_t_ns`
-// is updated on success. Pass has_last=false for the first row.
-bool CheckIncreasingTime(const CsvReader& reader, int64_t t_ns, bool* has_last, int64_t* last_t_ns,
+// The last accepted timestamp of a table and its line. The rejection message names that
+// line: after one clock jump every later good row is rejected, and only this points at
+// the row that jumped.
+struct TimeOrder {
+  bool has_last = false;
+  int64_t last_t_ns = 0;
+  int last_line = 0;
+};
+
+// Checks that `t_ns` follows the last accepted stamp strictly; rejects the row otherwise
+// ("expected > T of line N"). `order` is updated on success.
+bool CheckIncreasingTime(const CsvReader& reader, int64_t t_ns, TimeOrder* order,
                          RowRejects* rejects);
 
 }  // namespace perch::core

@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
 #include <system_error>
+#include <tuple>
+#include <utility>
 
 #include "core/error.h"
 #include "core/sensor_yaml.h"
@@ -51,7 +54,7 @@ bool CameraCsvReader::Next(int64_t* t_ns, std::filesystem::path* image_path) {
       continue;
     }
     int64_t t = 0;
-    if (!ReadTimestampField(reader_, &has_last_, &last_t_ns_, &rejects_, &t)) continue;
+    if (!ReadTimestampField(reader_, &order_, &rejects_, &t)) continue;
     if (!CheckPath(fields[1], image_path)) continue;
     *t_ns = t;
     rejects_.Accept();
@@ -194,8 +197,17 @@ size_t StreamStats::LongGaps() const {
 
 void EurocSummary::Enforce(const EurocReadOptions& options) const {
   std::string failures;
+  bool one_camera_empty = false;
+  for (const auto& [camera, other] :
+       {std::pair{&cam0_rejects, &cam1_rejects}, std::pair{&cam1_rejects, &cam0_rejects}}) {
+    if (camera->accepted() > 0 || other->accepted() == 0) continue;
+    one_camera_empty = true;
+    failures += (failures.empty() ? "" : "\n") + camera->Summary() + "; no usable frame, but " +
+                other->name() + " has " + std::to_string(other->accepted());
+  }
   for (const RowRejects* table :
        {&cam0_rejects, &cam1_rejects, &stereo_rejects, &imu_rejects, &ground_truth_rejects}) {
+    if (one_camera_empty && table == &stereo_rejects) continue;
     try {
       table->Enforce(options.max_rejected_fraction, options.strict);
     } catch (const InputError& e) {
@@ -203,6 +215,28 @@ void EurocSummary::Enforce(const EurocReadOptions& options) const {
     }
   }
   if (!failures.empty()) throw InputError(failures);
+}
+
+std::vector<std::string> RateWarnings(const EurocSummary& summary,
+                                      const StereoRigCalibration& calibration) {
+  constexpr double kMaxRatio = 3.0;
+  std::vector<std::string> warnings;
+  const std::tuple<const char*, const StreamStats*, double> streams[] = {
+      {"cam0", &summary.cam0, calibration.left.rate_hz},
+      {"cam1", &summary.cam1, calibration.right.rate_hz},
+      {"imu0", &summary.imu, calibration.imu.rate_hz}};
+  for (const auto& [name, stats, rate_hz] : streams) {
+    const double mean_hz = stats->MeanRateHz();
+    if (mean_hz <= 0.0 || rate_hz <= 0.0) continue;
+    if (mean_hz <= kMaxRatio * rate_hz && mean_hz * kMaxRatio >= rate_hz) continue;
+    char text[256];
+    std::snprintf(text, sizeof(text),
+                  "%s: mean rate %.3f Hz, but its sensor.yaml says %g Hz: are the timestamps in "
+                  "nanoseconds? (microseconds read as nanoseconds give 1000x the rate)",
+                  name, mean_hz, rate_hz);
+    warnings.push_back(text);
+  }
+  return warnings;
 }
 
 EurocDataset::EurocDataset(const std::filesystem::path& dir, EurocReadOptions options)

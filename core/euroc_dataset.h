@@ -53,8 +53,7 @@ class CameraCsvReader {
   bool check_image_files_;
   CsvReader reader_;
   RowRejects rejects_;
-  bool has_last_ = false;
-  int64_t last_t_ns_ = 0;
+  TimeOrder order_;
 };
 
 // Pairs cam0 and cam1 frames by timestamp with a two-pointer merge over both sorted
@@ -134,9 +133,16 @@ struct EurocSummary {
   GroundTruthLayout ground_truth_layout = GroundTruthLayout::kStateEstimate;
 
   // Throws one InputError listing every table that fails the options' limits
-  // (RowRejects::Enforce), so a user sees all problems at once.
+  // (RowRejects::Enforce), so a user sees all problems at once. A camera table without a
+  // usable row while the other has some is named as such (its partner's frames are then
+  // all unpaired, which is not their fault).
   void Enforce(const EurocReadOptions& options) const;
 };
+
+// One line per stream whose mean rate is off its sensor.yaml rate by more than 3x, e.g.
+// stamps in microseconds (1000x the rate when read as nanoseconds); empty when all fit.
+std::vector<std::string> RateWarnings(const EurocSummary& summary,
+                                      const StereoRigCalibration& calibration);
 
 class EurocDataset {
  public:

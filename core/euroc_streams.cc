@@ -11,15 +11,15 @@ Eigen::Vector3d Vec3(const std::vector<double>& v, size_t first) {
 
 }  // namespace
 
-bool ReadTimestampField(const CsvReader& reader, bool* has_last, int64_t* last_t_ns,
-                        RowRejects* rejects, int64_t* t_ns) {
+bool ReadTimestampField(const CsvReader& reader, TimeOrder* order, RowRejects* rejects,
+                        int64_t* t_ns) {
   const std::string_view field = reader.fields().front();
   if (ParseInt64(field, t_ns) != ParseStatus::kOk) {
     rejects->Reject(RejectKind::kBadNumber, reader.Location(), "bad timestamp in column 1",
                     "an integer in ns", "'" + std::string(field) + "'");
     return false;
   }
-  return CheckIncreasingTime(reader, *t_ns, has_last, last_t_ns, rejects);
+  return CheckIncreasingTime(reader, *t_ns, order, rejects);
 }
 
 ImuCsvReader::ImuCsvReader(const std::filesystem::path& csv_path)
@@ -29,7 +29,7 @@ bool ImuCsvReader::Next(ImuSample* sample) {
   while (reader_.Next()) {
     if (!ReadNumericRow(reader_, 7, 1, &values_, &rejects_)) continue;
     int64_t t_ns = 0;
-    if (!ReadTimestampField(reader_, &has_last_, &last_t_ns_, &rejects_, &t_ns)) continue;
+    if (!ReadTimestampField(reader_, &order_, &rejects_, &t_ns)) continue;
     sample->t_ns = t_ns;
     sample->gyro = Vec3(values_, 1);
     sample->accel = Vec3(values_, 4);
@@ -64,7 +64,7 @@ bool GroundTruthCsvReader::Next(GroundTruthState* state) {
                                                                         : 4;
     if (!ReadNumericRow(reader_, columns, 1, &values_, &rejects_)) continue;
     int64_t t_ns = 0;
-    if (!ReadTimestampField(reader_, &has_last_, &last_t_ns_, &rejects_, &t_ns)) continue;
+    if (!ReadTimestampField(reader_, &order_, &rejects_, &t_ns)) continue;
     *state = GroundTruthState();
     state->t_ns = t_ns;
     Eigen::Quaterniond q = Eigen::Quaterniond::Identity();

@@ -25,8 +25,7 @@ class ImuCsvReader {
   CsvReader reader_;
   RowRejects rejects_;
   std::vector<double> values_;
-  bool has_last_ = false;
-  int64_t last_t_ns_ = 0;
+  TimeOrder order_;
 };
 
 // Ground-truth layouts, told apart by their column count.
@@ -49,8 +48,7 @@ class GroundTruthCsvReader {
   GroundTruthLayout layout_ = GroundTruthLayout::kStateEstimate;
   bool layout_known_ = false;
   std::vector<double> values_;
-  bool has_last_ = false;
-  int64_t last_t_ns_ = 0;
+  TimeOrder order_;
 };
 
 // The ground-truth CSV of an EuRoC `mav0` folder: state_groundtruth_estimate0, else vicon0,
@@ -59,7 +57,7 @@ std::filesystem::path FindGroundTruthCsv(const std::filesystem::path& mav0_dir);
 
 // Parses the leading timestamp column of the current row (integer ns). Rejects the row and
 // returns false when it is not an integer or does not increase.
-bool ReadTimestampField(const CsvReader& reader, bool* has_last, int64_t* last_t_ns,
-                        RowRejects* rejects, int64_t* t_ns);
+bool ReadTimestampField(const CsvReader& reader, TimeOrder* order, RowRejects* rejects,
+                        int64_t* t_ns);
 
 }  // namespace perch::core

@@ -10,6 +10,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/input_file.h"
 
 namespace perch::core {
 namespace {
@@ -31,8 +32,7 @@ std::string Describe(const YAML::Node& node) {
 class SensorYaml {
  public:
   explicit SensorYaml(std::filesystem::path path) : path_(std::move(path)) {
-    std::ifstream stream(path_);
-    if (!stream) throw InputError("cannot open " + path_.string());
+    std::ifstream stream = OpenInputFile(path_);
     try {
       root_ = YAML::Load(stream);
     } catch (const YAML::ParserException& e) {

@@ -30,8 +30,7 @@ bool CheckQuaternion(const CsvReader& reader, const Eigen::Quaterniond& q, RowRe
 void ReadTum(const std::filesystem::path& path, LoadedTrajectory* out) {
   CsvReader reader(path, Delimiter::kWhitespace);
   std::vector<double> v;
-  bool has_last = false;
-  int64_t last_t_ns = 0;
+  TimeOrder order;
   while (reader.Next()) {
     if (!ReadNumericRow(reader, 8, 1, &v, &out->rejects)) continue;
     const std::string_view time_field = reader.fields().front();
@@ -46,7 +45,7 @@ void ReadTum(const std::filesystem::path& path, LoadedTrajectory* out) {
     }
     const Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
     if (!CheckQuaternion(reader, q, &out->rejects)) continue;
-    if (!CheckIncreasingTime(reader, t_ns, &has_last, &last_t_ns, &out->rejects)) continue;
+    if (!CheckIncreasingTime(reader, t_ns, &order, &out->rejects)) continue;
     out->poses.push_back({t_ns, SE3d(q, Eigen::Vector3d(v[1], v[2], v[3]))});
     out->rejects.Accept();
   }

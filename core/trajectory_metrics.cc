@@ -114,6 +114,11 @@ ErrorStats ComputeStats(const std::vector<double>& errors) {
     sum += e;
     sum_squares += e * e;
   }
+  // The readers bound every coordinate (kMaxAbsTableValue), so this takes poses built in
+  // code; a report must never show inf or nan.
+  if (!std::isfinite(sum_squares)) {
+    throw DegenerateInputError("the errors are not finite: the poses are too far apart to compare");
+  }
   stats.mean = sum / n;
   stats.rmse = std::sqrt(sum_squares / n);
   double sum_deviations = 0.0;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/input_file.h"
 #include "mapping/ply_io.h"
 
 namespace perch::mapping {
@@ -58,8 +59,7 @@ PointCloud ReadPcd(const std::filesystem::path& path) {
   const auto fail = [&path](const std::string& message) -> void {
     throw core::InputError(path.string() + ": " + message);
   };
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail("cannot open the file");
+  std::ifstream in = core::OpenInputFile(path, std::ios::binary);
   std::vector<PcdField> fields;
   long long points = -1;
   std::string data;

@@ -9,6 +9,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/input_file.h"
 
 namespace perch::mapping {
 namespace {
@@ -68,8 +69,8 @@ double DecodeBinary(const char* bytes, const std::string& type, int size, bool s
 
 class PlyReader {
  public:
-  explicit PlyReader(const std::filesystem::path& path) : path_(path), in_(path, std::ios::binary) {
-    if (!in_) Fail("cannot open the file");
+  explicit PlyReader(const std::filesystem::path& path)
+      : path_(path), in_(core::OpenInputFile(path, std::ios::binary)) {
     ReadHeader();
   }
 

@@ -71,6 +71,12 @@ void SpiralConfig::Validate() const {
 void FlightConfig::Validate() const {
   RequirePositive(duration_s, "duration_s");
   RequireNonNegative(start_offset_s, "start_offset_s");
+  for (const auto& [value, key] :
+       {std::pair{duration_s, "duration_s"}, std::pair{start_offset_s, "start_offset_s"}}) {
+    core::RequireConfig(
+        value <= kMaxDurationS, key,
+        "must be at most " + Number(kMaxDurationS) + " s (got " + Number(value) + ")");
+  }
   RequireSize(start, 2, "start");
   RequirePositive(altitude, "altitude");
   RequirePositive(start_altitude, "start_altitude");

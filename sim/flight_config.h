@@ -63,6 +63,10 @@ struct SpiralConfig {
 // there it may be lower (above the ground) within 0.5 m of where it starts; so it can start
 // on the ground, e.g. at start_altitude 0.3 over ground at 0.1 m.
 struct FlightConfig {
+  // An hour: what a small UAV flies on one charge. Longer plans (and start offsets) are
+  // refused, since the simulation holds the whole IMU and ground-truth streams in memory.
+  static constexpr double kMaxDurationS = 3600.0;
+
   double duration_s = 90.0;
   double start_offset_s = 0.0;
   std::vector<double> start = {0.0, 0.0};  // [x, y]; the scene keeps the origin clear

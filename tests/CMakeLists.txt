@@ -1,6 +1,7 @@
 include(GoogleTest)
 
-add_library(perch_test_support STATIC support/test_data.cc support/synthetic_motion.cc)
+add_library(perch_test_support STATIC support/test_data.cc support/synthetic_motion.cc
+  support/tiny_dataset.cc)
 target_include_directories(perch_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(perch_test_support PUBLIC perch::core GTest::gtest)
 # Tests find ../shared/data beside the checkout; PERCH_SHARED_DATA overrides it at run time.

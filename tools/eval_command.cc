@@ -26,6 +26,7 @@
 #include "core/trajectory_metrics.h"
 #include "tools/command.h"
 #include "tools/eval_command.h"
+#include "tools/option_checks.h"
 #include "tools/text_table.h"
 #include "tools/trajectory_plot.h"
 
@@ -38,6 +39,10 @@ using core::TrajectoryFormat;
 using Json = nlohmann::json;
 
 constexpr size_t kDriftStepFrames = 10;  // KITTI devkit
+// Option bounds: far beyond any real flight, and far from int64 nanoseconds' overflow.
+constexpr double kMaxSeconds = 1e9;
+constexpr uint64_t kMaxCount = 1'000'000'000;
+constexpr double kMaxLengthM = 1e9;
 
 struct EstimateResult {
   std::string label;
@@ -375,12 +380,6 @@ void CheckOptions(const EvalOptions& options) {
                                               std::to_string(options.est_paths.size()) +
                                               " estimates (give one per --est, or none)");
   }
-  for (const double length : options.drift_lengths_m) {
-    if (!(length > 0.0)) {
-      throw CLI::ValidationError("--drift-lengths",
-                                 "lengths must be positive, got " + Short(length));
-    }
-  }
   if (options.rpe.unit == DeltaUnit::kFrames &&
       options.rpe.delta != std::floor(options.rpe.delta)) {
     throw CLI::ValidationError("--rpe-delta",
@@ -446,14 +445,16 @@ void AddEvalCommand(CLI::App& app, CommandRunner* run) {
       ->default_str("se3");
   eval->add_option("--align-first", options->align_first_n,
                    "align with the first N matched poses only (0: all)")
+      ->check(Count(kMaxCount))
       ->capture_default_str();
   eval->add_option("--max-dt", options->max_dt_s, "largest time difference of a matched pair [s]")
-      ->check(CLI::NonNegativeNumber)
+      ->check(FiniteRange(0.0, kMaxSeconds))
       ->capture_default_str();
   eval->add_option("--offset", options->offset_s, "time offset added to the estimates [s]")
+      ->check(FiniteRange(-kMaxSeconds, kMaxSeconds))
       ->capture_default_str();
   eval->add_option("--rpe-delta", options->rpe.delta, "RPE pair distance, in --rpe-unit")
-      ->check(CLI::PositiveNumber)
+      ->check(PositiveFinite(kMaxCount))
       ->capture_default_str();
   eval->add_option("--rpe-unit", options->rpe.unit, "RPE delta unit: frames, seconds, meters")
       ->transform(CLI::CheckedTransformer(units, CLI::ignore_case).description(""))
@@ -464,13 +465,14 @@ void AddEvalCommand(CLI::App& app, CommandRunner* run) {
   eval->add_option("--drift-lengths", options->drift_lengths_m,
                    "drift sub-trajectory lengths [m], e.g. 1,2,5,10 (default: KITTI's "
                    "100..800 for paths over 800 m, else 1,2,5,10,20,50,... up to the path)")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(PositiveFinite(kMaxLengthM));
   eval->add_option("--json", options->json_path, "write all numbers as JSON to this file");
   eval->add_option("--plot", options->plot_path, "write a PNG figure to this file");
   eval->add_flag("--strict", options->strict, "fail on any rejected row");
   eval->add_option("--max-rejected-fraction", options->max_rejected_fraction,
                    "largest fraction of rejected rows per file")
-      ->check(CLI::Range(0.0, 1.0))
+      ->check(FiniteRange(0.0, 1.0))
       ->capture_default_str();
   eval->callback([options, run] {
     CheckOptions(*options);

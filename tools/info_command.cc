@@ -18,6 +18,8 @@
 #include "core/euroc_dataset.h"
 #include "core/time.h"
 #include "tools/command.h"
+#include "tools/dataset_checks.h"
+#include "tools/option_checks.h"
 #include "tools/text_table.h"
 
 namespace perch::tools {
@@ -28,6 +30,8 @@ using core::RowRejects;
 using core::StreamStats;
 
 constexpr size_t kShownMessages = 3;
+// A second: far beyond any stereo rig's stamp difference, and far from int64 overflow.
+constexpr double kMaxPairToleranceMs = 1000.0;
 
 struct InfoOptions {
   std::string dataset;
@@ -59,23 +63,6 @@ std::string Seconds(int64_t t_ns) {
   return buffer;
 }
 
-struct NamedStream {
-  const char* name;
-  const StreamStats* stats;
-  const RowRejects* rejects;
-};
-
-std::vector<NamedStream> Streams(const EurocSummary& summary) {
-  std::vector<NamedStream> streams = {{"cam0", &summary.cam0, &summary.cam0_rejects},
-                                      {"cam1", &summary.cam1, &summary.cam1_rejects},
-                                      {"stereo pairs", &summary.stereo, &summary.stereo_rejects},
-                                      {"imu0", &summary.imu, &summary.imu_rejects}};
-  if (!summary.ground_truth_csv.empty()) {
-    streams.push_back({"ground truth", &summary.ground_truth, &summary.ground_truth_rejects});
-  }
-  return streams;
-}
-
 const char* LayoutName(core::GroundTruthLayout layout) {
   switch (layout) {
     case core::GroundTruthLayout::kStateEstimate:
@@ -90,18 +77,6 @@ const char* LayoutName(core::GroundTruthLayout layout) {
 
 std::string GroundTruthFolder(const EurocSummary& summary) {
   return summary.ground_truth_csv.parent_path().filename().string();
-}
-
-// "2 missing file, 1 bad number", or "" without rejects.
-std::string KindCounts(const RowRejects& rejects) {
-  std::string text;
-  for (size_t k = 0; k < static_cast<size_t>(core::RejectKind::kCount); ++k) {
-    const auto kind = static_cast<core::RejectKind>(k);
-    if (rejects.count(kind) == 0) continue;
-    text += (text.empty() ? "" : ", ") + std::to_string(rejects.count(kind)) + " " +
-            core::RejectKindName(kind);
-  }
-  return text;
 }
 
 double RotationAngleDeg(const core::SE3d& T) {
@@ -218,18 +193,6 @@ nlohmann::json StreamJson(const StreamStats& s) {
           {"gaps_over_1_5_nominal", s.LongGaps()}};
 }
 
-nlohmann::json RejectsJson(const RowRejects& r) {
-  nlohmann::json by_kind = nlohmann::json::object();
-  for (size_t k = 0; k < static_cast<size_t>(core::RejectKind::kCount); ++k) {
-    const auto kind = static_cast<core::RejectKind>(k);
-    if (r.count(kind) > 0) by_kind[core::RejectKindName(kind)] = r.count(kind);
-  }
-  return {{"accepted", r.accepted()},
-          {"rejected", r.rejected()},
-          {"by_kind", by_kind},
-          {"messages", r.messages()}};
-}
-
 nlohmann::json TransformJson(const core::SE3d& T) {
   const Eigen::Vector3d& p = T.translation();
   const Eigen::Quaterniond& q = T.quaternion();
@@ -252,11 +215,8 @@ nlohmann::json ReportJson(const core::EurocDataset& dataset, const EurocSummary&
   const core::StereoRigCalibration& rig = dataset.calibration();
   const core::EurocReadOptions& read = dataset.options();
   nlohmann::json streams = nlohmann::json::object();
-  nlohmann::json rejects = nlohmann::json::object();
-  for (const NamedStream& stream : Streams(summary)) {
+  for (const NamedStream& stream : Streams(summary))
     streams[stream.name] = StreamJson(*stream.stats);
-    rejects[stream.name] = RejectsJson(*stream.rejects);
-  }
   nlohmann::json ground_truth = nullptr;
   if (!summary.ground_truth_csv.empty()) {
     ground_truth = {{"folder", GroundTruthFolder(summary)},
@@ -270,8 +230,9 @@ nlohmann::json ReportJson(const core::EurocDataset& dataset, const EurocSummary&
             {"check_image_files", read.check_image_files}}},
           {"streams", streams},
           {"ground_truth", ground_truth},
-          {"rejects", rejects},
+          {"rejects", RejectsByTableJson(summary)},
           {"unpaired", {{"cam0", summary.unpaired_left}, {"cam1", summary.unpaired_right}}},
+          {"warnings", core::RateWarnings(summary, rig)},
           {"calibration",
            {{"cam0", CameraJson(rig.left)},
             {"cam1", CameraJson(rig.right)},
@@ -301,6 +262,9 @@ int RunInfo(const InfoOptions& options) {
   std::ostringstream out;
   out << "dataset: " << dataset.mav0_dir().string() << "\n\n";
   PrintStreams(out, summary);
+  for (const std::string& warning : core::RateWarnings(summary, dataset.calibration())) {
+    out << "  warning: " << warning << "\n";
+  }
   PrintRejects(out, summary);
   PrintCalibration(out, dataset.calibration());
   out << "\nchecks: " << (failure.empty() ? "passed" : "FAILED") << " (max rejected fraction "
@@ -328,11 +292,11 @@ void AddInfoCommand(CLI::App& app, CommandRunner* run) {
   info->add_flag("--strict", options->read.strict, "fail on any rejected row or unpaired frame");
   info->add_option("--max-rejected-fraction", options->read.max_rejected_fraction,
                    "largest fraction of rejected rows per table")
-      ->check(CLI::Range(0.0, 1.0))
+      ->check(FiniteRange(0.0, 1.0))
       ->capture_default_str();
   info->add_option("--pair-tolerance-ms", options->pair_tolerance_ms,
                    "largest cam0/cam1 stamp difference of a stereo pair [ms]")
-      ->check(CLI::NonNegativeNumber)
+      ->check(FiniteRange(0.0, kMaxPairToleranceMs))
       ->capture_default_str();
   info->add_option("--json", options->json_path, "also write the report as JSON to this file");
   info->callback([options, run] { *run = [options] { return RunInfo(*options); }; });

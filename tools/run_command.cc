@@ -22,7 +22,10 @@
 //                             the fused map and its landing evaluation (run.build_map;
 //                             tools/map_report.h); with a simulated flight's
 //                             landing_truth/, report.json's map.truth compares them with it
-// The config, the dataset and the initialization are checked before anything is written.
+// The config, the dataset (with perch info's row-rejection limits), the ground truth and
+// the initialization are checked before anything is written. Frames whose images cannot be
+// decoded are skipped and counted under the same limits. An evaluation that cannot be
+// computed is reported; the map, landing and report outputs are written all the same.
 
 #include <algorithm>
 #include <cmath>
@@ -47,8 +50,10 @@
 #include "core/time.h"
 #include "core/trajectory_io.h"
 #include "tools/command.h"
+#include "tools/dataset_checks.h"
 #include "tools/eval_command.h"
 #include "tools/map_report.h"
+#include "tools/option_checks.h"
 #include "tools/pipeline.h"
 #include "tools/pipeline_config.h"
 #include "tools/progress.h"
@@ -91,6 +96,8 @@ constexpr const char* kOutputs[] = {"trajectory_frames.tum",
                                     "landing_map.ply"};
 
 using core::SecondsSince;
+
+constexpr uint64_t kMaxFrames = 1'000'000'000;
 
 // Refuses a non-empty folder unless `force`; with it, removes an earlier run's outputs.
 void PrepareOutput(const fs::path& dir, bool force) {
@@ -138,18 +145,68 @@ Flight ReadFlight(const core::EurocDataset& dataset, size_t max_frames, double s
 
 // SE(3) alignment, unless the ground truth barely moves while the frames are taken: then
 // Umeyama's rotation would be fitted to noise, and the first poses are aligned instead.
-core::AlignmentMode AlignmentFor(const std::string& gt_path, const core::Trajectory& frames) {
+core::AlignmentMode AlignmentFor(const core::Trajectory& gt, const core::Trajectory& frames) {
   constexpr double kMinExtentM = 1.0;
-  const core::LoadedTrajectory gt = core::ReadTrajectory(gt_path, {});
   std::optional<Eigen::Vector3d> first;
   double extent_m = 0.0;
-  for (const core::StampedPose& pose : gt.poses) {
+  for (const core::StampedPose& pose : gt) {
     if (pose.t_ns < frames.front().t_ns || pose.t_ns > frames.back().t_ns) continue;
     if (!first) first = pose.T_world_body.translation();
     extent_m = std::max(extent_m, (pose.T_world_body.translation() - *first).norm());
   }
   return extent_m < kMinExtentM ? core::AlignmentMode::kOrigin : core::AlignmentMode::kSE3;
 }
+
+// The tables held to perch info's limits before anything runs (throws InputError); what
+// is skipped, and stream rates that do not fit the calibration, are printed.
+core::EurocSummary CheckDataset(const core::EurocDataset& dataset) {
+  const core::EurocSummary summary = dataset.Summarize();
+  summary.Enforce(dataset.options());
+  for (const NamedStream& stream : Streams(summary)) {
+    const core::RowRejects& r = *stream.rejects;
+    if (r.rejected() == 0) continue;
+    std::cout << "dataset: skipping " << r.rejected() << " of " << r.accepted() + r.rejected()
+              << " " << stream.name << " rows (" << KindCounts(r)
+              << "), first: " << r.messages().front() << "\n";
+  }
+  for (const std::string& warning : core::RateWarnings(summary, dataset.calibration())) {
+    std::cout << "warning: " << warning << "\n";
+  }
+  return summary;
+}
+
+// Frames whose images cannot be read or decoded (truncated, wrong size) are rejected as
+// rows naming a missing image are: counted, reported, skipped, and held to the same
+// limits over all the flight's frames (any with --strict).
+class ImageChecks {
+ public:
+  ImageChecks(const core::EurocReadOptions& read, size_t frames)
+      : max_rejected_fraction_(read.max_rejected_fraction), strict_(read.strict), frames_(frames) {}
+
+  // Decodes both images; false (the frame counted as rejected) when they cannot be used.
+  bool Load(const core::StereoFrame& frame, const core::StereoRigCalibration& rig,
+            frontend::StereoImages* images) {
+    try {
+      core::LoadStereoImages(frame, rig, &images->left, &images->right);
+      rejects_.Accept();
+      return true;
+    } catch (const core::InputError& e) {
+      rejects_.Reject(
+          core::RejectKind::kUnreadableImage,
+          std::string(e.what()) + " (frame " + std::to_string(frame.t_ns) + " skipped)");
+      rejects_.Enforce(max_rejected_fraction_, strict_, frames_);
+      std::cout << "skipping frame " << frame.t_ns << ": " << e.what() << "\n";
+      return false;
+    }
+  }
+  const core::RowRejects& rejects() const { return rejects_; }
+
+ private:
+  double max_rejected_fraction_;
+  bool strict_;
+  size_t frames_;
+  core::RowRejects rejects_{"stereo images"};
+};
 
 std::string FrameLogCsv(const std::vector<FrameLog>& log) {
   std::ostringstream out;
@@ -411,6 +468,30 @@ std::string InitializationText(const Json& init) {
   return out.str();
 }
 
+// The dataset's rejected rows by table (as perch info reports them), the frames skipped
+// for unreadable images, and the rate warnings.
+Json DatasetChecksJson(const core::EurocSummary& summary, const core::EurocDataset& dataset,
+                       const core::RowRejects& images) {
+  Json rejects = RejectsByTableJson(summary);
+  rejects["stereo images"] = RejectsJson(images);
+  return {{"strict", dataset.options().strict},
+          {"max_rejected_fraction", dataset.options().max_rejected_fraction},
+          {"rejects", rejects},
+          {"warnings", core::RateWarnings(summary, dataset.calibration())}};
+}
+
+// "dataset: skipped rows: cam1 4, stereo pairs 4" or "" when nothing was skipped.
+std::string SkippedText(const Json& checks) {
+  std::string text;
+  for (const auto& [table, rejects] : checks["rejects"].items()) {
+    const size_t rejected = rejects["rejected"].get<size_t>();
+    if (rejected == 0) continue;
+    text +=
+        (text.empty() ? "dataset: skipped rows: " : ", ") + table + " " + std::to_string(rejected);
+  }
+  return text.empty() ? text : text + " (report.json: dataset_checks)\n";
+}
+
 // The human-readable report: the same content as report.json, as tables.
 std::string ReportText(const Json& report) {
   std::ostringstream out;
@@ -436,6 +517,7 @@ std::string ReportText(const Json& report) {
   for (const Json& rejection : c["backend_rejections"]) {
     out << "  dropped keyframe " << rejection.get<std::string>() << "\n";
   }
+  out << SkippedText(report["dataset_checks"]);
   out << InitializationText(report["initialization"]);
   if (!c["icp_outcomes"].empty()) {
     out << "icp alignments:";
@@ -460,6 +542,12 @@ std::string ReportText(const Json& report) {
                 Fixed(s["p95_ms"], 2), Fixed(s["max_ms"], 2), Fixed(s["total_s"], 2)});
   }
   timing.Print(out);
+  if (report.contains("metrics_errors")) {
+    out << "\n";
+    for (const Json& error : report["metrics_errors"]) {
+      out << "not evaluated: " << error.get<std::string>() << "\n";
+    }
+  }
   if (!report["metrics"].empty()) {
     out << "\n";
     TextTable metrics({"trajectory", "poses", "ATE rmse m", "ATE rot rmse deg"}, "lrrr");
@@ -474,6 +562,79 @@ std::string ReportText(const Json& report) {
   return out.str();
 }
 
+// What the run's evaluation gave: metrics, or why there are none.
+struct RunEvaluation {
+  Json metrics = Json::object();
+  std::optional<core::AlignmentMode> alignment;  // set when something was evaluated
+  std::vector<std::string> errors;               // what could not be evaluated, and why
+};
+
+// Evaluates `eval` (tables to `out`), aligning the first poses when its SE(3) alignment is
+// undefined; returns the report, or the error when even that is not defined.
+std::optional<Json> TryEvaluate(EvalOptions* eval, std::ostream& out, std::string* error) {
+  try {
+    try {
+      return EvaluateAndReport(*eval, out);
+    } catch (const core::DegenerateInputError& e) {
+      if (eval->align == core::AlignmentMode::kOrigin) throw;
+      std::cout << "SE(3) alignment undefined (" << e.what() << "); aligning the first poses\n";
+      eval->align = core::AlignmentMode::kOrigin;
+      return EvaluateAndReport(*eval, out);
+    }
+  } catch (const core::DegenerateInputError& e) {
+    *error = e.what();
+    return std::nullopt;
+  }
+}
+
+// perch eval of both trajectories against the ground truth. Each is tried alone first, so
+// that one that cannot be evaluated (a single keyframe has no RPE pair) does not take the
+// other's metrics with it; a failure is reported, not fatal, so that a finished run still
+// writes its map, landing and report outputs.
+RunEvaluation EvaluateRun(const Pipeline& pipeline, const core::EurocDataset& dataset,
+                          const core::Trajectory& gt, const fs::path& out_dir) {
+  RunEvaluation result;
+  if (pipeline.frames().empty()) {
+    result.errors.push_back("no frame was tracked: nothing to evaluate");
+    return result;
+  }
+  EvalOptions eval;
+  eval.gt_path = dataset.ground_truth_csv().string();
+  eval.align = AlignmentFor(gt, pipeline.frames());
+  // Pose to pose: defined however short the flight (a still vehicle walks no metre).
+  eval.rpe.delta = 1.0;
+  eval.rpe.unit = core::DeltaUnit::kFrames;
+  eval.strict = dataset.options().strict;
+  eval.max_rejected_fraction = dataset.options().max_rejected_fraction;
+  EvalOptions evaluable = eval;
+  for (const char* label : {"keyframes", "frames"}) {
+    EvalOptions single = eval;
+    single.est_paths = {(out_dir / ("trajectory_" + std::string(label) + ".tum")).string()};
+    single.labels = {label};
+    std::ostringstream ignored;
+    std::string error;
+    if (!TryEvaluate(&single, ignored, &error)) {
+      result.errors.push_back(error);
+      continue;
+    }
+    if (single.align == core::AlignmentMode::kOrigin) evaluable.align = single.align;
+    evaluable.est_paths.push_back(single.est_paths.front());
+    evaluable.labels.push_back(label);
+  }
+  if (evaluable.est_paths.empty()) return result;
+  evaluable.json_path = (out_dir / "eval.json").string();
+  evaluable.plot_path = (out_dir / "eval.png").string();
+  std::string error;
+  const std::optional<Json> report = TryEvaluate(&evaluable, std::cout, &error);
+  if (!report) {
+    result.errors.push_back(error);
+    return result;
+  }
+  result.metrics = MetricsSummary(*report);
+  result.alignment = evaluable.align;
+  return result;
+}
+
 int RunRun(const RunOptions& options) {
   const Clock::time_point start = Clock::now();
   const PipelineConfig config = core::LoadConfigFile<PipelineConfig>(options.config_path);
@@ -481,6 +642,13 @@ int RunRun(const RunOptions& options) {
   read.strict = options.strict;
   read.max_rejected_fraction = options.max_rejected_fraction;
   const core::EurocDataset dataset(options.dataset_dir, read);
+  const core::EurocSummary summary = CheckDataset(dataset);
+  std::optional<core::LoadedTrajectory> ground_truth;
+  if (dataset.has_ground_truth()) {
+    ground_truth = core::ReadTrajectory(
+        dataset.ground_truth_csv(),
+        {core::TrajectoryFormat::kAuto, read.max_rejected_fraction, read.strict});
+  }
   const Flight flight = ReadFlight(dataset, options.max_frames, options.start_time_s);
   const core::StereoRigCalibration& rig = dataset.calibration();
   // The pipeline runs its own two threads (tools/pipeline.h); OpenCV's pool on top of
@@ -491,12 +659,14 @@ int RunRun(const RunOptions& options) {
   PrepareOutput(out_dir, options.force);
 
   RunSummary run;
+  ImageChecks images_check(read, flight.frames.size());
   std::vector<frontend::StereoImages> preloaded;
+  std::vector<bool> usable(flight.frames.size(), true);
   if (options.preload) {
     ProgressReporter decoding(!options.quiet, "decoding", "decoded", "frames");
     preloaded.resize(flight.frames.size());
     for (size_t i = 0; i < flight.frames.size(); ++i) {
-      core::LoadStereoImages(flight.frames[i], rig, &preloaded[i].left, &preloaded[i].right);
+      usable[i] = images_check.Load(flight.frames[i], rig, &preloaded[i]);
       decoding(i + 1, flight.frames.size());
     }
   }
@@ -506,11 +676,13 @@ int RunRun(const RunOptions& options) {
     if (options.preload) {
       images = std::move(preloaded[i]);
     } else {
-      core::LoadStereoImages(flight.frames[i], rig, &images.left, &images.right);
+      usable[i] = images_check.Load(flight.frames[i], rig, &images);
     }
-    const Clock::time_point frame_start = Clock::now();
-    pipeline.ProcessFrame(flight.frames[i].t_ns, images);
-    run.processing_s += SecondsSince(frame_start);
+    if (usable[i]) {
+      const Clock::time_point frame_start = Clock::now();
+      pipeline.ProcessFrame(flight.frames[i].t_ns, images);
+      run.processing_s += SecondsSince(frame_start);
+    }
     progress(i + 1, flight.frames.size());
   }
   const Clock::time_point finish_start = Clock::now();
@@ -530,44 +702,27 @@ int RunRun(const RunOptions& options) {
   core::WriteFileAtomic(out_dir / "frames.csv", FrameLogCsv(pipeline.frame_log()));
   if (config.icp.enabled) core::WriteFileAtomic(out_dir / "icp.csv", IcpLogCsv(pipeline.icp_log()));
   core::WriteFileAtomic(out_dir / "config.yaml", core::ConfigToYaml(config));
-  Json metrics = Json::object();
-  std::optional<core::AlignmentMode> alignment_mode;
-  if (dataset.has_ground_truth() && pipeline.frames().empty()) {
-    std::cout << "no frame was tracked: nothing to evaluate\n";
-  } else if (dataset.has_ground_truth()) {
-    EvalOptions eval;
-    eval.gt_path = dataset.ground_truth_csv().string();
-    eval.est_paths = {(out_dir / "trajectory_keyframes.tum").string(),
-                      (out_dir / "trajectory_frames.tum").string()};
-    eval.labels = {"keyframes", "frames"};
-    eval.align = AlignmentFor(eval.gt_path, pipeline.frames());
-    // Pose to pose: defined however short the flight (a still vehicle walks no metre).
-    eval.rpe.delta = 1.0;
-    eval.rpe.unit = core::DeltaUnit::kFrames;
-    eval.json_path = (out_dir / "eval.json").string();
-    eval.plot_path = (out_dir / "eval.png").string();
-    try {
-      metrics = MetricsSummary(EvaluateAndReport(eval, std::cout));
-    } catch (const core::DegenerateInputError& e) {
-      if (eval.align == core::AlignmentMode::kOrigin) throw;
-      std::cout << "SE(3) alignment undefined (" << e.what() << "); aligning the first poses\n";
-      eval.align = core::AlignmentMode::kOrigin;
-      metrics = MetricsSummary(EvaluateAndReport(eval, std::cout));
+  RunEvaluation evaluation;
+  if (ground_truth) {
+    evaluation = EvaluateRun(pipeline, dataset, ground_truth->poses, out_dir);
+    for (const std::string& error : evaluation.errors) {
+      std::cout << "not evaluated: " << error << "\n";
     }
-    alignment_mode = eval.align;
+    if (!evaluation.alignment) std::cout << "eval.json and eval.png not written\n";
     std::cout << "\n";
   }
   Json map;
   if (pipeline.map()) {
     map = WriteMapOutputs(*pipeline.map(), pipeline.keyframes(), out_dir);
     const fs::path truth_dir = fs::path(options.dataset_dir) / "landing_truth";
-    if (alignment_mode && fs::exists(truth_dir / "landing_truth.yaml")) {
-      map["truth"] =
-          EvaluateMapWithTruth(pipeline, core::ReadTrajectory(dataset.ground_truth_csv(), {}).poses,
-                               *alignment_mode, sim::ReadLandingTruth(truth_dir));
+    if (evaluation.alignment && fs::exists(truth_dir / "landing_truth.yaml")) {
+      map["truth"] = EvaluateMapWithTruth(pipeline, ground_truth->poses, *evaluation.alignment,
+                                          sim::ReadLandingTruth(truth_dir));
     }
   }
-  const Json report = ReportJson(options, pipeline, run, dataset, metrics, map);
+  Json report = ReportJson(options, pipeline, run, dataset, evaluation.metrics, map);
+  report["dataset_checks"] = DatasetChecksJson(summary, dataset, images_check.rejects());
+  if (!evaluation.errors.empty()) report["metrics_errors"] = evaluation.errors;
   core::WriteFileAtomic(out_dir / "report.json", report.dump(2) + "\n");
   const std::string text = ReportText(report);
   core::WriteFileAtomic(out_dir / "report.md", "# perch run\n\n```\n" + text + "```\n");
@@ -588,11 +743,12 @@ void AddRunCommand(CLI::App& app, CommandRunner* run) {
       ->required();
   cmd->add_option("--out", options->out_dir, "run folder for the outputs")->required();
   cmd->add_option("--max-frames", options->max_frames, "process only the first N frames (0: all)")
+      ->check(Count(kMaxFrames))
       ->capture_default_str();
   cmd->add_option("--start-time", options->start_time_s,
                   "start the replay this many seconds after the first stereo frame (a flight "
                   "in the middle: IMU pipelines then start in motion)")
-      ->check(CLI::Range(0.0, 1e6))
+      ->check(FiniteRange(0.0, 1e6))
       ->capture_default_str();
   cmd->add_flag("--force", options->force,
                 "write into a non-empty folder, replacing an earlier run's outputs");
@@ -600,7 +756,7 @@ void AddRunCommand(CLI::App& app, CommandRunner* run) {
   cmd->add_flag("--strict", options->strict, "any rejected dataset row is an error");
   cmd->add_option("--max-rejected-fraction", options->max_rejected_fraction,
                   "largest fraction of rejected rows per dataset table")
-      ->check(CLI::Range(0.0, 1.0))
+      ->check(FiniteRange(0.0, 1.0))
       ->capture_default_str();
   cmd->add_flag("--preload", options->preload,
                 "decode all images before the replay, so that the timings and the real-time "

@@ -18,6 +18,7 @@
 #include "sim/simulation.h"
 #include "sim/trajectory.h"
 #include "tools/command.h"
+#include "tools/option_checks.h"
 #include "tools/progress.h"
 
 namespace perch::tools {
@@ -126,7 +127,7 @@ void AddSimulateCommand(CLI::App& app, CommandRunner* run) {
       ->add_option("--duration", options->duration_s,
                    "flight length [s]; the survey pattern fills what the hovers, climb and "
                    "descent leave; overrides flight.duration_s")
-      ->check(CLI::PositiveNumber);
+      ->check(PositiveFinite(sim::FlightConfig::kMaxDurationS));
   simulate->add_flag("--no-images", options->no_images,
                      "skip rendering: calibration, IMU, ground truth and landing truth only "
                      "(camera tables stay empty)");

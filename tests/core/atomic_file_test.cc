@@ -45,8 +45,24 @@ TEST(AtomicFileTest, UncommittedWriterLeavesOldFileAndNoTemporary) {
   EXPECT_EQ(CountFiles(dir), 1u);
 }
 
-TEST(AtomicFileTest, UnwritableFolderThrows) {
-  EXPECT_THROW(WriteFileAtomic(test::MakeTempDir() / "no" / "such" / "dir.txt", "x"), OutputError);
+std::string WriteError(const std::filesystem::path& path) {
+  try {
+    WriteFileAtomic(path, "x");
+  } catch (const OutputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+// The messages name the file the user asked for, never the `.tmp.PID` temporary.
+TEST(AtomicFileTest, WriteErrorsNameTheTargetFile) {
+  const auto dir = test::MakeTempDir();
+  const auto missing = dir / "no" / "such" / "dir.txt";
+  EXPECT_EQ(WriteError(missing),
+            "cannot write " + missing.string() + ": No such file or directory");
+  std::filesystem::create_directory(dir / "taken.json");
+  EXPECT_EQ(WriteError(dir / "taken.json"),
+            "cannot write " + (dir / "taken.json").string() + ": it is a folder");
 }
 
 TEST(AtomicFileTest, FullDiskIsReportedAndFinalNameNotCreated) {

@@ -110,19 +110,21 @@ TEST(RowRejectsTest, MessagesCountsSummaryAndEnforce) {
   }
 }
 
+// A value of 1e300 would overflow every squared error to inf: out of range, like 1e999.
 TEST(ReadNumericRowTest, RejectsEachBadKind) {
-  const auto path = WriteFile("n.csv", "1,2,3\n1,2\n1,x,3\n1,inf,3\n");
+  const auto path = WriteFile("n.csv", "1,-1e9,3\n1,2\n1,x,3\n1,inf,3\n1,1e300,3\n1,2,1e999\n");
   CsvReader reader(path);
   RowRejects rejects;
   std::vector<double> values;
   ASSERT_TRUE(reader.Next());
   EXPECT_TRUE(ReadNumericRow(reader, 3, 0, &values, &rejects));
-  EXPECT_EQ(values, (std::vector<double>{1, 2, 3}));
-  for (int i = 0; i < 3; ++i) {
+  EXPECT_EQ(values, (std::vector<double>{1, -1e9, 3}));
+  for (int i = 0; i < 5; ++i) {
     ASSERT_TRUE(reader.Next());
     EXPECT_FALSE(ReadNumericRow(reader, 3, 0, &values, &rejects));
   }
-  ASSERT_EQ(rejects.messages().size(), 3u);
+  ASSERT_EQ(rejects.messages().size(), 5u);
+  EXPECT_EQ(rejects.count(RejectKind::kOutOfRange), 2u);
   EXPECT_EQ(rejects.messages()[0],
             path.string() + ":2: wrong column count (expected 3 columns, got 2)");
   EXPECT_EQ(rejects.messages()[1],
@@ -130,27 +132,33 @@ TEST(ReadNumericRowTest, RejectsEachBadKind) {
   EXPECT_EQ(
       rejects.messages()[2],
       path.string() + ":4: non-finite value in column 2 (expected a finite number, got 'inf')");
+  EXPECT_EQ(rejects.messages()[3], path.string() +
+                                       ":5: value out of range in column 2 (expected a magnitude "
+                                       "of at most 1e9, got '1e300')");
+  EXPECT_EQ(rejects.messages()[4], path.string() +
+                                       ":6: value out of range in column 3 (expected a magnitude "
+                                       "of at most 1e9, got '1e999')");
 }
 
 TEST(CheckIncreasingTimeTest, DuplicateAndDecreasing) {
   const auto path = WriteFile("t.csv", "a\nb\nc\nd\n");
   CsvReader reader(path);
   RowRejects rejects;
-  bool has_last = false;
-  int64_t last = 0;
+  TimeOrder order;
   const int64_t times[] = {10, 10, 5, 11};
   const bool expected[] = {true, false, false, true};
   for (int i = 0; i < 4; ++i) {
     ASSERT_TRUE(reader.Next());
-    EXPECT_EQ(CheckIncreasingTime(reader, times[i], &has_last, &last, &rejects), expected[i]);
+    EXPECT_EQ(CheckIncreasingTime(reader, times[i], &order, &rejects), expected[i]);
   }
   EXPECT_EQ(rejects.count(RejectKind::kDuplicateTime), 1u);
   EXPECT_EQ(rejects.count(RejectKind::kNonIncreasingTime), 1u);
   EXPECT_EQ(rejects.messages()[0],
-            path.string() + ":2: duplicate timestamp (expected > 10, got 10)");
+            path.string() + ":2: duplicate timestamp (expected > 10 of line 1, got 10)");
   EXPECT_EQ(rejects.messages()[1],
-            path.string() + ":3: non-increasing timestamp (expected > 10, got 5)");
-  EXPECT_EQ(last, 11);
+            path.string() + ":3: non-increasing timestamp (expected > 10 of line 1, got 5)");
+  EXPECT_EQ(order.last_t_ns, 11);
+  EXPECT_EQ(order.last_line, 4);
 }
 
 }  // namespace

@@ -8,9 +8,9 @@
 #include <vector>
 
 #include "core/error.h"
-#include "core/sensor_yaml.h"
 #include "core/stereo_image_loader.h"
 #include "tests/support/test_data.h"
+#include "tests/support/tiny_dataset.h"
 
 namespace perch::core {
 namespace {
@@ -28,26 +28,7 @@ std::vector<int64_t> Stamps(int count) {
 class SyntheticDataset {
  public:
   SyntheticDataset() : root_(test::MakeTempDir()), mav0_(root_ / "mav0") {
-    for (const char* cam : {"cam0", "cam1"}) {
-      std::filesystem::create_directories(mav0_ / cam / "data");
-      CameraCalibration camera;
-      camera.name = cam;
-      camera.width = 8;
-      camera.height = 6;
-      camera.rate_hz = 20.0;
-      camera.fx = camera.fy = 5.0;
-      camera.cx = 3.5;
-      camera.cy = 2.5;
-      camera.T_body_cam.translation() =
-          Eigen::Vector3d(cam == std::string("cam0") ? 0.0 : 0.1, 0, 0);
-      WriteCameraYaml(mav0_ / cam / "sensor.yaml", camera);
-    }
-    std::filesystem::create_directories(mav0_ / "imu0");
-    ImuCalibration imu;
-    imu.rate_hz = 200.0;
-    imu.gyro_noise_density = imu.gyro_random_walk = 1e-4;
-    imu.accel_noise_density = imu.accel_random_walk = 1e-3;
-    WriteImuYaml(mav0_ / "imu0" / "sensor.yaml", imu);
+    test::WriteTinyCalibration(mav0_);
     std::string rows = "#timestamp [ns],wx,wy,wz,ax,ay,az\n";
     for (int i = 0; i < 5; ++i) rows += std::to_string(kT0 + i * 5'000'000) + ",0,0,0,0,0,9.81\n";
     Write(mav0_ / "imu0" / "data.csv", rows);
@@ -189,9 +170,9 @@ TEST(EurocDatasetTest, RejectsEachBadRowKindWithExactMessage) {
             (std::vector<std::string>{
                 csv + ":4: wrong column count (expected 2 columns, got 3)",
                 csv + ":5: bad timestamp in column 1 (expected an integer in ns, got '14037x5273')",
-                csv + ":6: non-increasing timestamp (expected > " + ts + ", got " +
+                csv + ":6: non-increasing timestamp (expected > " + ts + " of line 3, got " +
                     std::to_string(t[0]) + ")",
-                csv + ":7: duplicate timestamp (expected > " + ts + ", got " + ts + ")",
+                csv + ":7: duplicate timestamp (expected > " + ts + " of line 3, got " + ts + ")",
                 csv + ":8: missing image file (expected an existing file, got '" + data_dir +
                     "/absent.png')",
                 csv + ":9: image path leaves the data folder (expected a path inside " + data_dir +

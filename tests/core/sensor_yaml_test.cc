@@ -236,7 +236,7 @@ TEST(SensorYamlTest, ImuErrorsNameTheKey) {
 TEST(SensorYamlTest, FileErrors) {
   const std::filesystem::path dir = test::MakeTempDir();
   EXPECT_EQ(ErrorOf(ReadCamera, dir / "absent.yaml"),
-            "cannot open " + (dir / "absent.yaml").string());
+            "cannot open " + (dir / "absent.yaml").string() + ": No such file or directory");
   const std::filesystem::path list = dir / "list.yaml";
   std::ofstream(list) << "%YAML:1.0\n- 1\n- 2\n";
   EXPECT_EQ(ErrorOf(ReadCamera, list),

@@ -75,6 +75,34 @@ TEST(TrajectoryIoTest, DetectsFormatFromExtensionAndColumns) {
   EXPECT_THROW(DetectTrajectoryFormat(dir / "missing.txt"), InputError);
 }
 
+// One row stamped 1000 s late: it is accepted (nothing later is known yet) and every later
+// good row is rejected, each message naming the line that jumped.
+TEST(TrajectoryIoTest, ClockJumpNamesTheLineThatJumped) {
+  const auto dir = test::MakeTempDir();
+  const auto path = WriteText(dir / "jump.txt",
+                              "1.0 0 0 0 0 0 0 1\n"
+                              "2.0 0 0 0 0 0 0 1\n"
+                              "1002.0 0 0 0 0 0 0 1\n"
+                              "3.0 0 0 0 0 0 0 1\n"
+                              "4.0 0 0 0 0 0 0 1\n");
+  try {
+    ReadTrajectory(path, {});
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    const std::string f = path.string();
+    EXPECT_EQ(std::string(e.what()),
+              f +
+                  ": 3 accepted, 2 rejected (2 non-increasing timestamp); more than 5 % of rows "
+                  "rejected\n  " +
+                  f +
+                  ":4: non-increasing timestamp (expected > 1002000000000 of line 3, got "
+                  "3000000000)\n  " +
+                  f +
+                  ":5: non-increasing timestamp (expected > 1002000000000 of line 3, got "
+                  "4000000000)");
+  }
+}
+
 TEST(TrajectoryIoTest, RejectsEachKindOfBadTumRowWithExactMessages) {
   const auto dir = test::MakeTempDir();
   const auto path = WriteText(dir / "bad.txt",
@@ -107,8 +135,8 @@ TEST(TrajectoryIoTest, RejectsEachKindOfBadTumRowWithExactMessages) {
       f + ":3: wrong column count (expected 8 columns, got 7)",
       f + ":4: bad number in column 3 (expected a number, got 'x')",
       f + ":5: non-finite value in column 4 (expected a finite number, got 'inf')",
-      f + ":6: non-increasing timestamp (expected > 1000000000, got 500000000)",
-      f + ":7: duplicate timestamp (expected > 1000000000, got 1000000000)",
+      f + ":6: non-increasing timestamp (expected > 1000000000 of line 2, got 500000000)",
+      f + ":7: duplicate timestamp (expected > 1000000000 of line 2, got 1000000000)",
       f + ":8: bad timestamp in column 1 (expected a time in seconds, got 'abc')",
       f + ":9: zero quaternion (expected a unit quaternion, got norm 0.000000)",
   };

@@ -46,6 +46,20 @@ TEST(ComputeStatsTest, MatchesNumpyDefinitions) {
   EXPECT_THROW(ComputeStats({}), DegenerateInputError);
 }
 
+// An error of 1e300 squares to inf: refused rather than printed as inf and nan.
+TEST(ComputeStatsTest, RefusesNonFiniteErrors) {
+  for (const std::vector<double>& errors :
+       {std::vector<double>{1.0, 1e300}, std::vector<double>{1.0, std::nan("")}}) {
+    try {
+      ComputeStats(errors);
+      FAIL() << "expected DegenerateInputError";
+    } catch (const DegenerateInputError& e) {
+      EXPECT_EQ(std::string(e.what()),
+                "the errors are not finite: the poses are too far apart to compare");
+    }
+  }
+}
+
 TEST(AbsoluteErrorsTest, TranslationNormsAndRotationAnglesInDegrees) {
   MatchedTrajectories matched;
   matched.ground_truth = {PoseAt(0, 0.0), PoseAt(1, 1.0)};

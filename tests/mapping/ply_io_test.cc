@@ -94,9 +94,12 @@ TEST(PlyIoTest, BadFilesNameTheProblem) {
   const auto dir = test::MakeTempDir();
   const std::string p = (dir / "x.ply").string();
   EXPECT_EQ(ErrorOf(dir / "missing.ply"),
-            (dir / "missing.ply").string() + ": cannot open the file");
+            "cannot open " + (dir / "missing.ply").string() + ": No such file or directory");
   EXPECT_EQ(ErrorOf(dir / "missing.pcd"),
-            (dir / "missing.pcd").string() + ": cannot open the file");
+            "cannot open " + (dir / "missing.pcd").string() + ": No such file or directory");
+  std::filesystem::create_directory(dir / "folder.ply");
+  EXPECT_EQ(ErrorOf(dir / "folder.ply"),
+            (dir / "folder.ply").string() + ": is a folder, not a file");
   EXPECT_EQ(
       ErrorOf(dir / "cloud.xyz"),
       (dir / "cloud.xyz").string() + ": unknown point cloud format '.xyz' (expected .ply or .pcd)");

@@ -210,5 +210,23 @@ TEST(PlanFlightTest, RejectsPlansThatDoNotFitOrTiltTooMuch) {
   }
 }
 
+// A flight of 1e6 s would exhaust memory (the IMU and ground truth are held in memory).
+TEST(FlightConfigTest, DurationAndStartOffsetHaveAnUpperBound) {
+  FlightConfig config = SurveyConfig();
+  config.duration_s = 3600.0;
+  EXPECT_NO_THROW(config.Validate());
+  for (double* value : {&config.duration_s, &config.start_offset_s}) {
+    const double kept = *value;
+    *value = 1e6;
+    try {
+      config.Validate();
+      FAIL() << "expected ConfigValueError";
+    } catch (const core::ConfigValueError& e) {
+      EXPECT_STREQ(e.what(), "must be at most 3600 s (got 1e+06)");
+    }
+    *value = kept;
+  }
+}
+
 }  // namespace
 }  // namespace perch::sim

@@ -45,8 +45,9 @@ Trajectory Transformed(const Trajectory& poses, const SE3d& T, double scale = 1.
   return out;
 }
 
-// Runs the command as main.cc does, exit code included.
-int RunEval(std::vector<std::string> args) {
+// Runs the command as main.cc does, exit code included; `error` gets what it prints on
+// stderr.
+int RunEval(std::vector<std::string> args, std::string* error = nullptr) {
   CLI::App app;
   CommandRunner run;
   AddEvalCommand(app, &run);
@@ -58,7 +59,9 @@ int RunEval(std::vector<std::string> args) {
     return kExitUsage;
   }
   std::ostringstream err;
-  return RunCommand(run, err);
+  const int code = RunCommand(run, err);
+  if (error != nullptr) *error = err.str();
+  return code;
 }
 
 nlohmann::json ReadJson(const std::filesystem::path& path) {
@@ -192,6 +195,32 @@ TEST_F(EvalCommandTest, BadInputsAndUsageErrors) {
   EXPECT_EQ(RunEval({"--gt", gt_}), kExitUsage);
   EXPECT_EQ(RunEval({"--gt", gt_, "--est", gt_, "--json", (dir_ / "no" / "dir.json").string()}),
             kExitOutputError);
+}
+
+// One coordinate of 1e300 would make the RMSE inf and the std nan: the row is rejected and
+// reported, and the rest is evaluated.
+TEST_F(EvalCommandTest, HugeCoordinateIsARejectedRow) {
+  const std::string est = (dir_ / "huge.tum").string();
+  {
+    std::ofstream out(est);
+    out << std::ifstream(gt_).rdbuf();
+    out << "1403715290.0 1e300 0 0 0 0 0 1\n";
+  }
+  const std::string json = (dir_ / "report.json").string();
+  ASSERT_EQ(RunEval({"--gt", gt_, "--est", est, "--json", json}), kExitOk);
+  const nlohmann::json e = ReadJson(json)["estimates"][0];
+  EXPECT_EQ(e["rows_rejected"], 1);
+  EXPECT_EQ(e["reject_messages"][0],
+            est +
+                ":203: value out of range in column 2 (expected a magnitude of at most 1e9, got "
+                "'1e300')");
+  EXPECT_LT(e["ate"]["translation_m"]["rmse"].get<double>(), 1e-9);
+}
+
+TEST_F(EvalCommandTest, FolderAsEstimateIsNamed) {
+  std::string error;
+  EXPECT_EQ(RunEval({"--gt", gt_, "--est", dir_.string()}, &error), kExitBadInput);
+  EXPECT_EQ(error, "error: " + dir_.string() + ": is a folder, not a file\n");
 }
 
 TEST_F(EvalCommandTest, KittiFilesArePairedByPoseNumber) {

@@ -2,21 +2,20 @@
 
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "core/error.h"
-#include "core/sensor_yaml.h"
 #include "tests/support/test_data.h"
+#include "tests/support/tiny_dataset.h"
 #include "tools/command.h"
 
 namespace perch::tools {
 namespace {
 
-constexpr int64_t kT0 = 1'000'000'000'000;
-constexpr int64_t kPeriod = 50'000'000;
+using test::kTinyFramePeriodNs;
+using test::kTinyT0Ns;
 
 // Parses `perch info ARGS...` and runs it with stdout captured into `out`; exceptions from
 // the command propagate (main maps them to exit codes).
@@ -40,37 +39,16 @@ int RunInfo(const std::vector<std::string>& args, std::string* out) {
 
 // Four 8x6 stereo frames, cam1 lacking the last; cam0 has one unreadable row.
 std::filesystem::path WriteBrokenDataset() {
-  const std::filesystem::path mav0 = test::MakeTempDir() / "mav0";
-  for (const std::string cam : {"cam0", "cam1"}) {
-    std::filesystem::create_directories(mav0 / cam / "data");
-    core::CameraCalibration camera;
-    camera.name = cam;
-    camera.width = 8;
-    camera.height = 6;
-    camera.rate_hz = 20.0;
-    camera.fx = camera.fy = 5.0;
-    camera.cx = 3.5;
-    camera.cy = 2.5;
-    camera.T_body_cam.translation().x() = cam == "cam0" ? 0.0 : 0.12;
-    core::WriteCameraYaml(mav0 / cam / "sensor.yaml", camera);
-    std::ofstream csv(mav0 / cam / "data.csv");
-    csv << "#timestamp [ns],filename\n";
-    for (int i = 0; i < (cam == "cam0" ? 4 : 3); ++i) {
-      const std::string name = std::to_string(kT0 + i * kPeriod) + ".png";
-      cv::imwrite((mav0 / cam / "data" / name).string(), cv::Mat(6, 8, CV_8UC1, cv::Scalar(0)));
-      csv << kT0 + i * kPeriod << "," << name << "\n";
-    }
-    if (cam == "cam0") csv << "12x4,a.png\n";
+  const std::filesystem::path dir = test::MakeTempDir();
+  const std::filesystem::path mav0 = test::WriteTinyDataset(dir, 4, 2);
+  std::ofstream(mav0 / "cam0" / "data.csv", std::ios::app) << "12x4,a.png\n";
+  std::ofstream cam1(mav0 / "cam1" / "data.csv");
+  cam1 << "#timestamp [ns],filename\n";
+  for (int i = 0; i < 3; ++i) {
+    const int64_t t_ns = kTinyT0Ns + i * kTinyFramePeriodNs;
+    cam1 << t_ns << "," << t_ns << ".png\n";
   }
-  std::filesystem::create_directories(mav0 / "imu0");
-  core::ImuCalibration imu;
-  imu.rate_hz = 200.0;
-  imu.gyro_noise_density = imu.gyro_random_walk = 1e-4;
-  imu.accel_noise_density = imu.accel_random_walk = 1e-3;
-  core::WriteImuYaml(mav0 / "imu0" / "sensor.yaml", imu);
-  std::ofstream(mav0 / "imu0" / "data.csv") << kT0 << ",0,0,0,0,0,9.81\n"
-                                            << kT0 + 5'000'000 << ",0,0,0,0,0,9.81\n";
-  return mav0.parent_path();
+  return dir;
 }
 
 bool Contains(const std::string& text, const std::string& part) {
@@ -150,6 +128,38 @@ TEST(InfoCommandTest, LimitsFromTheCommandLine) {
 
   EXPECT_THROW(RunInfo({dir.string(), "--max-rejected-fraction", "0.3", "--strict"}, &out),
                core::InputError);
+}
+
+// IMU stamps written in microseconds read as nanoseconds: 1000x the calibrated rate.
+TEST(InfoCommandTest, ImplausibleImuRateIsWarned) {
+  const std::filesystem::path dir = test::MakeTempDir();
+  const std::filesystem::path mav0 = test::WriteTinyDataset(dir, 4, 0);
+  std::ofstream imu(mav0 / "imu0" / "data.csv");
+  for (int i = 0; i < 40; ++i) imu << kTinyT0Ns + i * 5'000 << ",0,0,0,0,0,9.81\n";
+  imu.close();
+  std::string out;
+  EXPECT_EQ(RunInfo({dir.string()}, &out), kExitOk);
+  EXPECT_TRUE(Contains(out,
+                       "\n  warning: imu0: mean rate 200000.000 Hz, but its sensor.yaml says 200 "
+                       "Hz: are the timestamps in nanoseconds? (microseconds read as nanoseconds "
+                       "give 1000x the rate)\n"))
+      << out;
+}
+
+// An empty cam0 table is named, rather than every cam1 frame blamed as unpaired.
+TEST(InfoCommandTest, EmptyCameraTableIsNamed) {
+  const std::filesystem::path dir = test::MakeTempDir();
+  const std::filesystem::path mav0 = test::WriteTinyDataset(dir, 4, 2);
+  std::ofstream(mav0 / "cam0" / "data.csv", std::ios::trunc).close();
+  std::string out;
+  try {
+    RunInfo({dir.string()}, &out);
+    FAIL() << "expected InputError";
+  } catch (const core::InputError& e) {
+    EXPECT_EQ(std::string(e.what()), (mav0 / "cam0" / "data.csv").string() +
+                                         ": 0 accepted, 0 rejected; no usable frame, but " +
+                                         (mav0 / "cam1" / "data.csv").string() + " has 4");
+  }
 }
 
 // Every row of a table has the same width: right-aligned columns line up.
