@@ -158,7 +158,7 @@ core::AlignmentMode AlignmentFor(const core::Trajectory& gt, const core::Traject
 }
 
 // The tables held to perch info's limits before anything runs (throws InputError); what
-// is skipped, and stream rates that do not fit the calibration, are printed.
+// is skipped is printed.
 core::EurocSummary CheckDataset(const core::EurocDataset& dataset) {
   const core::EurocSummary summary = dataset.Summarize();
   summary.Enforce(dataset.options());
@@ -169,10 +169,32 @@ core::EurocSummary CheckDataset(const core::EurocDataset& dataset) {
               << " " << stream.name << " rows (" << KindCounts(r)
               << "), first: " << r.messages().front() << "\n";
   }
-  for (const std::string& warning : core::RateWarnings(summary, dataset.calibration())) {
-    std::cout << "warning: " << warning << "\n";
-  }
   return summary;
+}
+
+// Stream rates that do not fit the calibration, and for IMU pipelines an IMU stream that
+// misses the frames (throws InputError without 2 samples): stamps in microseconds or in
+// another clock would otherwise only show as a failed visual-inertial start.
+std::vector<std::string> DatasetWarnings(const core::EurocSummary& summary,
+                                         const core::EurocDataset& dataset, const Flight& flight,
+                                         const PipelineConfig& config) {
+  std::vector<std::string> warnings = core::RateWarnings(summary, dataset.calibration());
+  if (!config.uses_imu()) return warnings;
+  const std::string csv = (dataset.mav0_dir() / "imu0" / "data.csv").string();
+  if (flight.imu.size() < 2) {
+    throw core::InputError(csv + ": " + std::to_string(flight.imu.size()) +
+                           " IMU samples, but the pipeline uses the IMU "
+                           "(backend.factors.imu.enabled or run.gyro_rotation_prior)");
+  }
+  const int64_t first_ns = flight.frames.front().t_ns;
+  const int64_t last_ns = flight.frames.back().t_ns;
+  if (flight.imu.back().t_ns < first_ns || flight.imu.front().t_ns > last_ns) {
+    warnings.push_back(csv + ": the IMU samples (" + std::to_string(flight.imu.front().t_ns) +
+                       " to " + std::to_string(flight.imu.back().t_ns) + " ns) miss the frames (" +
+                       std::to_string(first_ns) + " to " + std::to_string(last_ns) +
+                       " ns): are both stamped in nanoseconds of the same clock?");
+  }
+  return warnings;
 }
 
 // Frames whose images cannot be read or decoded (truncated, wrong size) are rejected as
@@ -471,13 +493,13 @@ std::string InitializationText(const Json& init) {
 // The dataset's rejected rows by table (as perch info reports them), the frames skipped
 // for unreadable images, and the rate warnings.
 Json DatasetChecksJson(const core::EurocSummary& summary, const core::EurocDataset& dataset,
-                       const core::RowRejects& images) {
+                       const core::RowRejects& images, const std::vector<std::string>& warnings) {
   Json rejects = RejectsByTableJson(summary);
   rejects["stereo images"] = RejectsJson(images);
   return {{"strict", dataset.options().strict},
           {"max_rejected_fraction", dataset.options().max_rejected_fraction},
           {"rejects", rejects},
-          {"warnings", core::RateWarnings(summary, dataset.calibration())}};
+          {"warnings", warnings}};
 }
 
 // "dataset: skipped rows: cam1 4, stereo pairs 4" or "" when nothing was skipped.
@@ -650,6 +672,8 @@ int RunRun(const RunOptions& options) {
         {core::TrajectoryFormat::kAuto, read.max_rejected_fraction, read.strict});
   }
   const Flight flight = ReadFlight(dataset, options.max_frames, options.start_time_s);
+  const std::vector<std::string> warnings = DatasetWarnings(summary, dataset, flight, config);
+  for (const std::string& warning : warnings) std::cout << "warning: " << warning << "\n";
   const core::StereoRigCalibration& rig = dataset.calibration();
   // The pipeline runs its own two threads (tools/pipeline.h); OpenCV's pool on top of
   // them only oversubscribes the cores (remap and block matching slowed down 2x).
@@ -721,7 +745,7 @@ int RunRun(const RunOptions& options) {
     }
   }
   Json report = ReportJson(options, pipeline, run, dataset, evaluation.metrics, map);
-  report["dataset_checks"] = DatasetChecksJson(summary, dataset, images_check.rejects());
+  report["dataset_checks"] = DatasetChecksJson(summary, dataset, images_check.rejects(), warnings);
   if (!evaluation.errors.empty()) report["metrics_errors"] = evaluation.errors;
   core::WriteFileAtomic(out_dir / "report.json", report.dump(2) + "\n");
   const std::string text = ReportText(report);

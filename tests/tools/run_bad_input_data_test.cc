@@ -122,6 +122,37 @@ TEST(RunBadInputDataTest, TruncatedImageIsSkippedCountedAndReported) {
       << error;
 }
 
+// IMU stamps in microseconds: a 1000x rate and no overlap with the frames, both warned
+// about before the run (which then stays visual-only) and kept in the report.
+TEST(RunBadInputDataTest, MicrosecondImuStampsAreWarned) {
+  PERCH_REQUIRE_SHARED_DATA(dataset, "euroc/V1_01_easy_micro");
+  const fs::path copy = LinkedCopy(dataset);
+  const fs::path imu = copy / "mav0" / "imu0" / "data.csv";
+  std::ifstream in(fs::read_symlink(imu));
+  std::string rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    const size_t comma = line.find(',');
+    if (line.empty() || line.front() == '#' || comma < 3) continue;
+    rows += line.substr(0, comma - 3) + line.substr(comma) + "\n";  // ns -> us
+  }
+  fs::remove(imu);
+  std::ofstream(imu) << rows;
+  const fs::path out = copy.parent_path() / "run";
+  ASSERT_EQ(test::RunPerch(AddRunCommand, "run", RunArgs(copy, out, "vio")), kExitOk);
+  const Json warnings = test::ReadJson(out / "report.json")["dataset_checks"]["warnings"];
+  ASSERT_EQ(warnings.size(), 2u) << warnings.dump();
+  EXPECT_EQ(warnings[0].get<std::string>().rfind(
+                "imu0: mean rate 199999.999 Hz, but its sensor.yaml says 200 Hz", 0),
+            0u)
+      << warnings.dump();
+  EXPECT_NE(warnings[1].get<std::string>().find(
+                "miss the frames (1403715273262142976 to 1403715274212143104 ns): are both "
+                "stamped in nanoseconds of the same clock?"),
+            std::string::npos)
+      << warnings.dump();
+}
+
 // 20 frames of the still MAV make a single keyframe: it has no RPE pair, and is reported
 // as not evaluated while the frames are.
 TEST(RunBadInputDataTest, OneTrajectoryThatCannotBeEvaluatedLeavesTheOther) {

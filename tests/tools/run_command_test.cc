@@ -108,6 +108,15 @@ TEST_F(RunCommandTest, GarbageImuTableIsNamed) {
       << error;
 }
 
+// Was "the flight has 0 IMU samples" (exit 4), naming no file.
+TEST_F(RunCommandTest, EmptyImuTableIsNamedForImuPipelines) {
+  std::ofstream(Csv("imu0"), std::ios::trunc).close();
+  EXPECT_EQ(RunError({}, "vio.yaml"),
+            Csv("imu0") +
+                ": 0 IMU samples, but the pipeline uses the IMU (backend.factors.imu.enabled or "
+                "run.gyro_rotation_prior)");
+}
+
 TEST_F(RunCommandTest, ConfigFolderIsBadInput) {
   std::string error;
   try {
