@@ -1,5 +1,7 @@
-// Config YAML onto the structs of the pipeline, simulation and landing configs (the one
-// loader every config goes through, with each struct's Validate()).
+// Config YAML onto the simulation and landing config structs: the one loader every config
+// goes through (core/config.h), with their Validate(). The pipeline config is left out to
+// keep the sanitizer build to core, mapping, landing and sim (its sections go through
+// the same loader).
 
 #include <string>
 
@@ -7,7 +9,6 @@
 #include "landing/landing_map.h"
 #include "sim/flight_config.h"
 #include "tools/fuzz/fuzz_input.h"
-#include "tools/pipeline_config.h"
 
 namespace {
 
@@ -24,7 +25,6 @@ void Apply(const std::string& text) {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
-  Apply<perch::tools::PipelineConfig>(text);
   Apply<perch::sim::SimulationConfig>(text);
   Apply<perch::landing::CloudLandingConfig>(text);
   return 0;
