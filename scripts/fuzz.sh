@@ -11,7 +11,8 @@ jobs=${PERCH_JOBS:-2}
 data=${PERCH_SHARED_DATA:-../shared/data}
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(trajectory_fuzz euroc_tables_fuzz sensor_yaml_fuzz point_cloud_fuzz config_yaml_fuzz)
+  targets=(trajectory_fuzz euroc_tables_fuzz sensor_yaml_fuzz point_cloud_fuzz config_yaml_fuzz
+    measurements_fuzz)
 fi
 
 cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \

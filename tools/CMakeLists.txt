@@ -38,4 +38,7 @@ if(PERCH_BUILD_FUZZERS)
   perch_add_fuzzer(sensor_yaml_fuzz perch::core)
   perch_add_fuzzer(point_cloud_fuzz perch::mapping)
   perch_add_fuzzer(config_yaml_fuzz perch::sim perch::landing)
+  # The decoder alone, without the rest of perch_tools (PCL, OpenCV).
+  perch_add_fuzzer(measurements_fuzz perch::backend nlohmann_json::nlohmann_json)
+  target_sources(measurements_fuzz PRIVATE recorded_measurements.cc)
 endif()

@@ -29,5 +29,6 @@ void AddEvalCommand(CLI::App& app, CommandRunner* run);
 void AddSimulateCommand(CLI::App& app, CommandRunner* run);
 void AddRunCommand(CLI::App& app, CommandRunner* run);
 void AddLandingCommand(CLI::App& app, CommandRunner* run);
+void AddSmoothCommand(CLI::App& app, CommandRunner* run);
 
 }  // namespace perch::tools

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   AddSimulateCommand(app, &run);
   AddRunCommand(app, &run);
   AddLandingCommand(app, &run);
+  AddSmoothCommand(app, &run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -93,6 +93,8 @@ Pipeline::Pipeline(const PipelineConfig& config, const core::StereoRigCalibratio
 
 Pipeline::~Pipeline() = default;
 
+core::StereoRigCalibration Pipeline::backend_rig() const { return RectifiedRig(rig_, *rectifier_); }
+
 void Pipeline::TryInitialize(bool keyframe) {
   if (initialization_.done || window_->empty() || pending_job_.valid()) return;
   std::vector<backend::AlignmentFrame> keyframes;
@@ -432,7 +434,9 @@ void Pipeline::ApplyKeyframeJob(KeyframeJob job) {
   }
   frontend_.UpdateFromBackend(job.update);
   if (!initialization_.done) visual_inputs_[job.input.t_ns] = job.input;
-  if (config_.backend.batch.enabled) accepted_inputs_.push_back(std::move(job.input));
+  if (config_.backend.batch.enabled || config_.run.record_measurements) {
+    accepted_inputs_.push_back(std::move(job.input));
+  }
   TryInitialize(true);
 }
 
@@ -519,6 +523,7 @@ void Pipeline::Finish() {
     time_offset_ns_ = core::SecondsToNs(window_->time_offset_s());
   }
   if (config_.run.level_past_keyframes && initialization_.done) LevelPastKeyframes();
+  if (config_.run.record_measurements) batch_seeds_ = estimates_;
   if (config_.backend.batch.enabled) RunBatch();
   DeadReckonBackwards();
   // Outputs in the IMU's clock (the header comment).

@@ -171,6 +171,13 @@ class Pipeline {
   const std::map<int64_t, backend::KeyframeState>& window_keyframe_states() const {
     return window_estimates_.empty() ? estimates_ : window_estimates_;
   }
+  // With run.record_measurements or batch smoothing: every keyframe the window accepted,
+  // as the batch smoother takes it (in the world frame), and after Finish() the estimates
+  // the batch starts from (the window's, leveled), by camera stamp.
+  const std::vector<backend::KeyframeInput>& accepted_inputs() const { return accepted_inputs_; }
+  const std::map<int64_t, backend::KeyframeState>& batch_seeds() const { return batch_seeds_; }
+  // The rig the backend models observations with: the rectified cameras.
+  core::StereoRigCalibration backend_rig() const;
   const std::vector<FrameLog>& frame_log() const { return frame_log_; }
   const std::vector<IcpLog>& icp_log() const { return icp_log_; }
   const PipelineCounters& counters() const { return counters_; }
@@ -273,10 +280,11 @@ class Pipeline {
   int64_t time_offset_ns_ = 0;
 
   std::optional<int64_t> last_frame_t_ns_;
-  std::optional<int64_t> last_keyframe_t_ns_;            // last keyframe the window accepted
-  std::vector<backend::KeyframeInput> accepted_inputs_;  // for the batch smoother
-  std::map<int64_t, backend::KeyframeState> estimates_;  // final window estimate per keyframe
-  std::map<int64_t, factors::Matrix9d> covariances_;     // and its covariance, when asked for
+  std::optional<int64_t> last_keyframe_t_ns_;              // last keyframe the window accepted
+  std::vector<backend::KeyframeInput> accepted_inputs_;    // for the batch smoother, recording
+  std::map<int64_t, backend::KeyframeState> batch_seeds_;  // run.record_measurements
+  std::map<int64_t, backend::KeyframeState> estimates_;    // final window estimate per keyframe
+  std::map<int64_t, factors::Matrix9d> covariances_;       // and its covariance, when asked for
   // The online estimates, when LevelPastKeyframes changed estimates_ (for the NEES).
   std::map<int64_t, backend::KeyframeState> window_estimates_;
   std::map<int64_t, LevelingAnchor> anchors_;  // by marginalized keyframe

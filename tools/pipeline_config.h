@@ -39,6 +39,9 @@ struct RunConfig {
   // (Pipeline::LevelPastKeyframes). Keyframe outputs and the map use it; the frames and
   // the NEES keep the online estimates.
   bool level_past_keyframes = true;
+  // Write the keyframe measurement stream to RUN_DIR/measurements/ for `perch smooth`
+  // (tools/recorded_measurements.h); keeps every keyframe's input in memory until the end.
+  bool record_measurements = false;
 
   template <class V>
   void Visit(V& v) {
@@ -46,6 +49,7 @@ struct RunConfig {
     v("build_map", build_map);
     v("backend_lag_frames", backend_lag_frames);
     v("level_past_keyframes", level_past_keyframes);
+    v("record_measurements", record_measurements);
   }
   void Validate() const {
     core::RequireConfig(backend_lag_frames >= 0, "backend_lag_frames",

@@ -61,6 +61,8 @@
 #include "tools/pipeline.h"
 #include "tools/pipeline_config.h"
 #include "tools/progress.h"
+#include "tools/recorded_measurements.h"
+#include "tools/run_outputs.h"
 #include "tools/text_table.h"
 
 namespace perch::tools {
@@ -83,45 +85,29 @@ struct RunOptions {
   bool preload = false;
 };
 
-constexpr const char* kOutputs[] = {"trajectory_frames.tum",
-                                    "trajectory_frames_imu.tum",
-                                    "trajectory_keyframes.tum",
-                                    "keyframe_states.csv",
-                                    "keyframe_covariances.csv",
-                                    "keyframe_nees.csv",
-                                    "frames.csv",
-                                    "config.yaml",
-                                    "report.json",
-                                    "report.md",
-                                    "eval.json",
-                                    "eval.png",
-                                    "map.ply",
-                                    "elevation",
-                                    "landing.png",
-                                    "landing_sites.json",
-                                    "landing_map.ply"};
+const std::vector<std::string> kOutputs = {"trajectory_frames.tum",
+                                           "trajectory_frames_imu.tum",
+                                           "trajectory_keyframes.tum",
+                                           "keyframe_states.csv",
+                                           "keyframe_covariances.csv",
+                                           "keyframe_nees.csv",
+                                           "frames.csv",
+                                           "icp.csv",
+                                           "measurements",
+                                           "config.yaml",
+                                           "report.json",
+                                           "report.md",
+                                           "eval.json",
+                                           "eval.png",
+                                           "map.ply",
+                                           "elevation",
+                                           "landing.png",
+                                           "landing_sites.json",
+                                           "landing_map.ply"};
 
 using core::SecondsSince;
 
 constexpr uint64_t kMaxFrames = 1'000'000'000;
-
-// Refuses a non-empty folder unless `force`; with it, removes an earlier run's outputs.
-void PrepareOutput(const fs::path& dir, bool force) {
-  std::error_code error;
-  if (fs::exists(dir, error)) {
-    if (!fs::is_directory(dir, error)) {
-      throw core::OutputError(dir.string() + " exists and is not a folder");
-    }
-    if (!fs::is_empty(dir, error)) {
-      if (!force) {
-        throw core::OutputError(dir.string() + " is not empty; use --force to overwrite it");
-      }
-      for (const char* name : kOutputs) fs::remove_all(dir / name, error);
-    }
-  }
-  fs::create_directories(dir, error);
-  if (error) throw core::OutputError("cannot create " + dir.string() + ": " + error.message());
-}
 
 struct Flight {
   std::vector<core::StereoFrame> frames;
@@ -250,33 +236,6 @@ std::string FrameLogCsv(const std::vector<FrameLog>& log) {
   return out.str();
 }
 
-// "tx,ty,tz,qx,qy,qz,qw" of a pose, as in TUM files.
-std::string PoseCsv(const core::SE3d& T) {
-  const Eigen::Vector3d& t = T.translation();
-  const Eigen::Quaterniond& q = T.quaternion();
-  std::ostringstream out;
-  out << Fixed(t.x(), 5) << ',' << Fixed(t.y(), 5) << ',' << Fixed(t.z(), 5) << ','
-      << Fixed(q.x(), 7) << ',' << Fixed(q.y(), 7) << ',' << Fixed(q.z(), 7) << ','
-      << Fixed(q.w(), 7);
-  return out.str();
-}
-
-// Stamped in the IMU's clock, as the trajectories (tools/pipeline.h).
-std::string KeyframeStatesCsv(const std::map<int64_t, backend::KeyframeState>& states,
-                              int64_t time_offset_ns) {
-  std::ostringstream out;
-  out << "#timestamp [ns],tx,ty,tz,qx,qy,qz,qw,vx [m/s],vy,vz,bgx [rad/s],bgy,bgz,"
-         "bax [m/s^2],bay,baz\n";
-  for (const auto& [t_ns, state] : states) {
-    out << t_ns - time_offset_ns << ',' << PoseCsv(state.T_world_body());
-    for (const auto* block : {&state.velocity, &state.gyro_bias, &state.accel_bias}) {
-      for (double value : *block) out << ',' << Fixed(value, 7);
-    }
-    out << '\n';
-  }
-  return out.str();
-}
-
 std::string IcpLogCsv(const std::vector<IcpLog>& log) {
   std::ostringstream out;
   out << "#timestamp [ns],kind,target_timestamp [ns],outcome,iterations,source_points,"
@@ -294,37 +253,6 @@ std::string IcpLogCsv(const std::vector<IcpLog>& log) {
         << ',' << PoseCsv(l.T_target_source_body) << ",\"" << r.failure << "\"\n";
   }
   return out.str();
-}
-
-Json TimingJson(const StageTimings& timings) {
-  Json stages = Json::array();
-  for (const auto& [name, s] : timings.Summaries()) {
-    stages.push_back({{"stage", name},
-                      {"count", s.count},
-                      {"median_ms", s.median_ms},
-                      {"p95_ms", s.p95_ms},
-                      {"max_ms", s.max_ms},
-                      {"total_s", 1e-3 * s.total_ms}});
-  }
-  return stages;
-}
-
-Json HealthJson(const backend::HealthCounters& h) {
-  return {{"keyframes_added", h.keyframes_added},
-          {"keyframes_rejected", h.keyframes_rejected},
-          {"failed_solves", h.failed_solves},
-          {"non_finite_states", h.non_finite_states},
-          {"bias_limit_exceeded", h.bias_limit_exceeded},
-          {"speed_limit_exceeded", h.speed_limit_exceeded},
-          {"rejected_observations", h.rejected_observations},
-          {"unknown_landmark_observations", h.unknown_landmark_observations},
-          {"rejected_new_landmarks", h.rejected_new_landmarks},
-          {"rejected_imu_segments", h.rejected_imu_segments},
-          {"rejected_relative_poses", h.rejected_relative_poses},
-          {"imu_reintegrations", h.imu_reintegrations},
-          {"fixed_from_relative_poses", h.fixed_from_relative_poses},
-          {"marginalizations", h.marginalizations},
-          {"redeclared_landmarks", h.redeclared_landmarks}};
 }
 
 // The initialization's state against the ground truth at its time (nearest row within
@@ -637,6 +565,26 @@ std::string ReportText(const Json& report) {
   return out.str();
 }
 
+// The keyframe measurement stream for `perch smooth` (run.record_measurements).
+RecordedMeasurements Recording(const Pipeline& pipeline, const RunOptions& options,
+                               const core::EurocDataset& dataset) {
+  RecordedMeasurements recording;
+  recording.rig = pipeline.backend_rig();
+  for (const backend::KeyframeInput& input : pipeline.accepted_inputs()) {
+    RecordedKeyframe keyframe{input, std::nullopt};
+    const auto seed = pipeline.batch_seeds().find(input.t_ns);
+    if (seed != pipeline.batch_seeds().end()) keyframe.estimate = seed->second;
+    recording.keyframes.push_back(std::move(keyframe));
+  }
+  recording.provenance = {{"command", "perch run"},
+                          {"dataset", fs::absolute(options.dataset_dir).string()},
+                          {"config", fs::absolute(options.config_path).string()}};
+  if (dataset.has_ground_truth()) {
+    recording.provenance["ground_truth"] = fs::absolute(dataset.ground_truth_csv()).string();
+  }
+  return recording;
+}
+
 // What the run's evaluation gave: metrics, or why there are none.
 struct RunEvaluation {
   Json metrics = Json::object();
@@ -733,7 +681,7 @@ int RunRun(const RunOptions& options) {
   cv::setNumThreads(1);
   Pipeline pipeline(config, rig, flight.imu);
   const fs::path out_dir(options.out_dir);
-  PrepareOutput(out_dir, options.force);
+  PrepareOutputFolder(out_dir, options.force, kOutputs);
 
   RunSummary run;
   ImageChecks images_check(read, flight.frames.size());
@@ -782,6 +730,9 @@ int RunRun(const RunOptions& options) {
         KeyframeCovariancesCsv(pipeline.keyframe_covariances(), pipeline.time_offset_ns()));
   }
   core::WriteFileAtomic(out_dir / "frames.csv", FrameLogCsv(pipeline.frame_log()));
+  if (config.run.record_measurements) {
+    WriteRecordedMeasurements(out_dir / "measurements", Recording(pipeline, options, dataset));
+  }
   if (config.icp.enabled) core::WriteFileAtomic(out_dir / "icp.csv", IcpLogCsv(pipeline.icp_log()));
   core::WriteFileAtomic(out_dir / "config.yaml", core::ConfigToYaml(config));
   RunEvaluation evaluation;

@@ -20,6 +20,7 @@
 #include "tools/command.h"
 #include "tools/option_checks.h"
 #include "tools/progress.h"
+#include "tools/run_outputs.h"
 
 namespace perch::tools {
 namespace {
@@ -56,31 +57,12 @@ sim::SimulationConfig LoadConfig(const SimulateOptions& options) {
   return config;
 }
 
-// Refuses a non-empty folder unless `force`; with it, removes what an earlier simulation
-// wrote there (and nothing else).
-void PrepareOutput(const std::filesystem::path& dir, bool force) {
-  std::error_code error;
-  if (!std::filesystem::exists(dir, error)) return;
-  if (!std::filesystem::is_directory(dir, error)) {
-    throw core::OutputError(dir.string() + " exists and is not a folder");
-  }
-  if (std::filesystem::is_empty(dir, error)) return;
-  if (!force) {
-    throw core::OutputError(dir.string() + " is not empty; use --force to overwrite it");
-  }
-  for (const char* name : {"mav0", "landing_truth", "scenario.yaml"}) {
-    std::filesystem::remove_all(dir / name, error);
-    if (error)
-      throw core::OutputError("cannot remove " + (dir / name).string() + ": " + error.message());
-  }
-}
-
 int RunSimulate(const SimulateOptions& options) {
   const Clock::time_point start = Clock::now();
   const sim::SimulationConfig config = LoadConfig(options);
   sim::PlanFlight(config.flight);  // plan errors before touching the output folder
   const std::filesystem::path out_dir(options.out_dir);
-  PrepareOutput(out_dir, options.force);
+  PrepareOutputFolder(out_dir, options.force, {"mav0", "landing_truth", "scenario.yaml"});
 
   if (!options.quiet) {
     std::fprintf(stderr, "simulating a %.1f s flight: building the scene, IMU and ground truth\n",

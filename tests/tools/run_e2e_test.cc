@@ -48,19 +48,10 @@ void ExpectTrackedThroughout(const nlohmann::json& report) {
   EXPECT_TRUE(counters["backend_rejections"].empty()) << counters.dump();
 }
 
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
 TEST(RunE2eTest, VoAndVioTrackTheShortFlightWithinCentimetres) {
   const fs::path dir = test::MakeTempDir();
   const fs::path flight = dir / "flight";
-  ASSERT_EQ(
-      test::RunPerch(AddSimulateCommand, "simulate",
-                     {"--config", (test::SourceDir() / "configs" / "sim" / "short.yaml").string(),
-                      "--out", flight.string(), "--quiet"}),
-      kExitOk);
+  ASSERT_EQ(test::SimulateScenario("short", flight), kExitOk);
 
   // About 20 m flown: 0.5 % is 10 cm; measured 0.7 cm (keyframes) and 1.7 cm (frames).
   const nlohmann::json vio = RunPipeline(flight, "vio", dir / "vio");
@@ -96,14 +87,14 @@ TEST(RunE2eTest, VoAndVioTrackTheShortFlightWithinCentimetres) {
   // Deterministic: the same run again writes the same trajectories, although the keyframe
   // job's timing relative to the frontend differs (images decoded beforehand, --preload).
   RunPipeline(flight, "vo", dir / "vo_again", {"--preload"});
-  EXPECT_EQ(ReadText(dir / "vo" / "trajectory_keyframes.tum"),
-            ReadText(dir / "vo_again" / "trajectory_keyframes.tum"));
-  EXPECT_EQ(ReadText(dir / "vo" / "trajectory_frames.tum"),
-            ReadText(dir / "vo_again" / "trajectory_frames.tum"));
+  EXPECT_EQ(test::ReadText(dir / "vo" / "trajectory_keyframes.tum"),
+            test::ReadText(dir / "vo_again" / "trajectory_keyframes.tum"));
+  EXPECT_EQ(test::ReadText(dir / "vo" / "trajectory_frames.tum"),
+            test::ReadText(dir / "vo_again" / "trajectory_frames.tum"));
   EXPECT_TRUE(test::ReadJson(dir / "vo_again" / "report.json")["images_preloaded"].get<bool>());
 
   // On one thread (the frontend waits for every update) the estimate is as good.
-  std::string synchronous = ReadText(test::SourceDir() / "configs" / "vio.yaml");
+  std::string synchronous = test::ReadText(test::SourceDir() / "configs" / "vio.yaml");
   ASSERT_NE(synchronous.find("run:\n"), std::string::npos);
   synchronous.replace(synchronous.find("run:\n"), 5, "run:\n  backend_lag_frames: 0\n");
   const fs::path synchronous_path = dir / "vio_synchronous.yaml";
@@ -112,8 +103,9 @@ TEST(RunE2eTest, VoAndVioTrackTheShortFlightWithinCentimetres) {
   ExpectTrackedThroughout(vio0);
   EXPECT_LT(vio0["metrics"]["keyframes"]["ate_translation_rmse_m"].get<double>(), 0.03)
       << vio0["metrics"].dump();
-  EXPECT_NE(ReadText(dir / "vio0" / "trajectory_frames.tum"),
-            ReadText(dir / "vio" / "trajectory_frames.tum"));  // the frontend saw updates sooner
+  EXPECT_NE(
+      test::ReadText(dir / "vio0" / "trajectory_frames.tum"),
+      test::ReadText(dir / "vio" / "trajectory_frames.tum"));  // the frontend saw updates sooner
 }
 
 TEST(RunE2eTest, BadConfigFailsBeforeAnyOutput) {

@@ -48,25 +48,18 @@ TEST(RunInflightE2eTest, VioStartsInMotion) {
   EXPECT_EQ(report["counters"]["frames_without_visual_pose"], 0);
 }
 
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 void WriteText(const fs::path& path, const std::string& text) { std::ofstream(path) << text; }
 
 TEST(RunInflightE2eTest, VioRecoversTheCameraTimeOffset) {
   const fs::path dir = test::MakeTempDir();
   const fs::path scenario = dir / "late_camera.yaml";
-  WriteText(scenario, ReadText(test::SourceDir() / "configs" / "sim" / "short.yaml") +
+  WriteText(scenario, test::ReadText(test::SourceDir() / "configs" / "sim" / "short.yaml") +
                           "faults:\n  camera_time_offset_s: 0.01\n");
   const fs::path flight = dir / "flight";
   ASSERT_EQ(test::RunPerch(AddSimulateCommand, "simulate",
                            {"--config", scenario.string(), "--out", flight.string(), "--quiet"}),
             kExitOk);
-  std::string pipeline = ReadText(test::SourceDir() / "configs" / "vio.yaml");
+  std::string pipeline = test::ReadText(test::SourceDir() / "configs" / "vio.yaml");
   const std::string off = "    time_offset:\n      enabled: false";
   ASSERT_NE(pipeline.find(off), std::string::npos);
   pipeline.replace(pipeline.find(off), off.size(), "    time_offset:\n      enabled: true");

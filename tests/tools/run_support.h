@@ -3,10 +3,12 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "tests/support/test_data.h"
 #include "tools/command.h"
 
 namespace perch::test {
@@ -30,6 +32,18 @@ inline int RunPerch(void (*add_command)(CLI::App&, tools::CommandRunner*), const
     ::testing::internal::GetCapturedStdout();
     throw;
   }
+}
+
+inline std::string ReadText(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// `perch simulate` of a shipped scenario (configs/sim/NAME.yaml) into `out`.
+inline int SimulateScenario(const std::string& name, const std::filesystem::path& out) {
+  return RunPerch(tools::AddSimulateCommand, "simulate",
+                  {"--config", (SourceDir() / "configs" / "sim" / (name + ".yaml")).string(),
+                   "--out", out.string(), "--quiet"});
 }
 
 inline nlohmann::json ReadJson(const std::filesystem::path& path) {

@@ -1,0 +1,93 @@
+#include "tools/run_outputs.h"
+
+#include <sstream>
+#include <system_error>
+
+#include "core/error.h"
+#include "tools/text_table.h"
+
+namespace perch::tools {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+void PrepareOutputFolder(const fs::path& dir, bool force, const std::vector<std::string>& outputs) {
+  std::error_code error;
+  if (fs::exists(dir, error)) {
+    if (!fs::is_directory(dir, error)) {
+      throw core::OutputError(dir.string() + " exists and is not a folder");
+    }
+    if (!fs::is_empty(dir, error)) {
+      if (!force) {
+        throw core::OutputError(dir.string() + " is not empty; use --force to overwrite it");
+      }
+      for (const std::string& name : outputs) {
+        fs::remove_all(dir / name, error);
+        if (error) {
+          throw core::OutputError("cannot remove " + (dir / name).string() + ": " +
+                                  error.message());
+        }
+      }
+    }
+  }
+  fs::create_directories(dir, error);
+  if (error) throw core::OutputError("cannot create " + dir.string() + ": " + error.message());
+}
+
+std::string PoseCsv(const core::SE3d& T) {
+  const Eigen::Vector3d& t = T.translation();
+  const Eigen::Quaterniond& q = T.quaternion();
+  std::ostringstream out;
+  out << Fixed(t.x(), 5) << ',' << Fixed(t.y(), 5) << ',' << Fixed(t.z(), 5) << ','
+      << Fixed(q.x(), 7) << ',' << Fixed(q.y(), 7) << ',' << Fixed(q.z(), 7) << ','
+      << Fixed(q.w(), 7);
+  return out.str();
+}
+
+std::string KeyframeStatesCsv(const std::map<int64_t, backend::KeyframeState>& states,
+                              int64_t time_offset_ns) {
+  std::ostringstream out;
+  out << "#timestamp [ns],tx,ty,tz,qx,qy,qz,qw,vx [m/s],vy,vz,bgx [rad/s],bgy,bgz,"
+         "bax [m/s^2],bay,baz\n";
+  for (const auto& [t_ns, state] : states) {
+    out << t_ns - time_offset_ns << ',' << PoseCsv(state.T_world_body());
+    for (const auto* block : {&state.velocity, &state.gyro_bias, &state.accel_bias}) {
+      for (double value : *block) out << ',' << Fixed(value, 7);
+    }
+    out << '\n';
+  }
+  return out.str();
+}
+
+Json TimingJson(const StageTimings& timings) {
+  Json stages = Json::array();
+  for (const auto& [name, s] : timings.Summaries()) {
+    stages.push_back({{"stage", name},
+                      {"count", s.count},
+                      {"median_ms", s.median_ms},
+                      {"p95_ms", s.p95_ms},
+                      {"max_ms", s.max_ms},
+                      {"total_s", 1e-3 * s.total_ms}});
+  }
+  return stages;
+}
+
+Json HealthJson(const backend::HealthCounters& h) {
+  return {{"keyframes_added", h.keyframes_added},
+          {"keyframes_rejected", h.keyframes_rejected},
+          {"failed_solves", h.failed_solves},
+          {"non_finite_states", h.non_finite_states},
+          {"bias_limit_exceeded", h.bias_limit_exceeded},
+          {"speed_limit_exceeded", h.speed_limit_exceeded},
+          {"rejected_observations", h.rejected_observations},
+          {"unknown_landmark_observations", h.unknown_landmark_observations},
+          {"rejected_new_landmarks", h.rejected_new_landmarks},
+          {"rejected_imu_segments", h.rejected_imu_segments},
+          {"rejected_relative_poses", h.rejected_relative_poses},
+          {"imu_reintegrations", h.imu_reintegrations},
+          {"fixed_from_relative_poses", h.fixed_from_relative_poses},
+          {"marginalizations", h.marginalizations},
+          {"redeclared_landmarks", h.redeclared_landmarks}};
+}
+
+}  // namespace perch::tools
