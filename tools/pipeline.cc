@@ -41,12 +41,11 @@ frontend::BackendUpdate MakeUpdate(const backend::SlidingWindowSmoother& window)
   return update;
 }
 
-// The frontend's pose of its newest keyframe, which is `t_ns` right after ProcessFrame.
-std::optional<core::SE3d> NewestKeyframePose(const frontend::VisualFrontend& frontend,
-                                             int64_t t_ns) {
-  const auto& keyframes = frontend.map().keyframes();
-  if (keyframes.empty() || keyframes.back().t_ns != t_ns) return std::nullopt;
-  return keyframes.back().T_world_cam;
+// The tracker's pose of its newest keyframe, which is `t_ns` right after ProcessFrame.
+std::optional<core::SE3d> NewestKeyframePose(const frontend::Tracker& tracker, int64_t t_ns) {
+  const std::map<int64_t, core::SE3d> keyframes = tracker.KeyframePoses();
+  if (keyframes.empty() || keyframes.rbegin()->first != t_ns) return std::nullopt;
+  return keyframes.rbegin()->second;
 }
 
 }  // namespace
@@ -60,20 +59,30 @@ backend::BackendConfig VisualStartConfig(backend::BackendConfig config) {
 
 Pipeline::Pipeline(const PipelineConfig& config, const core::StereoRigCalibration& rig,
                    std::vector<core::ImuSample> imu)
+    : Pipeline(config, rig, std::move(imu),
+               MakeFrontends(config, rig, core::StereoRectifier(rig).rectified_left().T_body_cam)) {
+}
+
+Pipeline::Pipeline(const PipelineConfig& config, const core::StereoRigCalibration& rig,
+                   std::vector<core::ImuSample> imu, FrontendParts parts)
     : config_(config),
       rig_(rig),
       imu_(std::move(imu)),
       rectifier_(std::make_unique<core::StereoRectifier>(rig)),
       T_body_cam_(rectifier_->rectified_left().T_body_cam),
-      frontend_(config.frontend, rig) {
-  if (config_.needs_dense_stereo()) {
+      tracker_(std::move(parts.tracker)),
+      producers_(std::move(parts.producers)) {
+  if (!tracker_) throw core::InputError("the pipeline has no tracker");
+  bool dense_cloud = config_.run.build_map;
+  for (const auto& producer : producers_) {
+    dense_cloud = dense_cloud || producer->needs_dense_cloud();
+    producer_logs_.push_back({producer->name(), producer->log_header(), {}});
+  }
+  if (dense_cloud) {
     dense_stereo_ = std::make_unique<mapping::DenseStereo>(
         config_.mapping.dense_stereo,
         mapping::RectifiedStereoCamera{rectifier_->fx(), rectifier_->fy(), rectifier_->cx(),
                                        rectifier_->cy(), rectifier_->baseline_m()});
-  }
-  if (config_.icp.enabled) {
-    icp_ = std::make_unique<frontend::IcpFrontend>(config_.icp, T_body_cam_);
   }
   if (config_.uses_imu() && imu_.size() < 2) {
     throw core::DegenerateInputError(
@@ -170,7 +179,7 @@ void Pipeline::StartInertial(const backend::InertialStart& start) {
   for (core::StampedPose& frame : frames_) frame.T_world_body = T_world_visual * frame.T_world_body;
   for (auto& [t_ns, estimate] : estimates_) {
     estimate.SetPose(T_world_visual * estimate.T_world_body());
-    if (icp_) icp_->SetFinalPose(t_ns, estimate.T_world_body());
+    for (const auto& producer : producers_) producer->KeyframeFinal(t_ns, estimate.T_world_body());
   }
   for (auto& [t_ns, anchor] : anchors_) anchor.T_world_body = T_world_visual * anchor.T_world_body;
   // The visual window has no velocities: only the pose block turns.
@@ -189,11 +198,10 @@ void Pipeline::StartInertial(const backend::InertialStart& start) {
     }
   }
   frontend::BackendUpdate update = MakeUpdate(*window_);
-  for (const auto& keyframe : frontend_.map().keyframes()) {
-    update.T_world_body_by_t_ns.emplace(
-        keyframe.t_ns, T_world_visual * keyframe.T_world_cam * T_body_cam_.inverse());
+  for (const auto& [t_ns, T_world_body] : tracker_->KeyframePoses()) {
+    update.T_world_body_by_t_ns.emplace(t_ns, T_world_visual * T_world_body);
   }
-  frontend_.UpdateFromBackend(update);
+  tracker_->UpdateFromBackend(update);
   newest_state_ = window_->Latest();
 
   initialization_.done = true;
@@ -263,14 +271,12 @@ void Pipeline::ProcessFrame(int64_t t_ns, const frontend::StereoImages& images) 
     if (!input.gyro_rotation_prior) ++counters_.frames_without_gyro_prior;
   }
   const Clock::time_point start = Clock::now();
-  const frontend::FrameResult result = frontend_.ProcessFrame(input);
+  const frontend::FrameResult result = tracker_->ProcessFrame(input);
   const double frontend_ms = MsSince(start);
   timings_.Add("frontend", frontend_ms);
-  const frontend::VisualFrameTimings& t = frontend_.last_timings();
-  timings_.Add("frontend: sparse alignment", t.sparse_alignment_ms);
-  timings_.Add("frontend: feature alignment", t.feature_alignment_ms);
-  timings_.Add("frontend: pose refinement", t.pose_refinement_ms);
-  if (result.is_keyframe) timings_.Add("frontend: keyframe", t.keyframe_ms);
+  for (const frontend::StageTime& stage : result.timings) {
+    timings_.Add("frontend: " + stage.stage, stage.ms);
+  }
 
   ++counters_.frames;
   ++counters_.tracking_status[frontend::TrackingStatusName(result.status)];
@@ -288,10 +294,8 @@ void Pipeline::ProcessFrame(int64_t t_ns, const frontend::StereoImages& images) 
   } else {
     frames_.push_back({t_ns, result.T_world_body});
   }
-  frame_log_.push_back(
-      {t_ns, frontend::TrackingStatusName(result.status), pose_source,
-       result.is_keyframe ? frontend::KeyframeReasonName(frontend_.last_keyframe_reason()) : "none",
-       result.counters, frontend_ms});
+  frame_log_.push_back({t_ns, frontend::TrackingStatusName(result.status), pose_source,
+                        result.keyframe_reason, result.counters, frontend_ms});
   if (result.is_keyframe && result.observations) AddKeyframe(result, rectified);
   TryInitialize(false);
 }
@@ -301,9 +305,9 @@ void Pipeline::AddKeyframe(const frontend::FrameResult& result,
   // The window takes keyframes in order. A job still pending (this keyframe came within
   // backend_lag_frames of the last) moves the frontend's map when it is applied, so the
   // keyframe's guess and new landmarks move with it, as the frontend's copies did.
-  const std::optional<core::SE3d> before = NewestKeyframePose(frontend_, result.t_ns);
+  const std::optional<core::SE3d> before = NewestKeyframePose(*tracker_, result.t_ns);
   JoinKeyframeJob();
-  const std::optional<core::SE3d> after = NewestKeyframePose(frontend_, result.t_ns);
+  const std::optional<core::SE3d> after = NewestKeyframePose(*tracker_, result.t_ns);
   const core::SE3d correction =
       before && after ? *after * before->inverse() : core::SE3d();  // identity
   ++counters_.keyframes;
@@ -355,20 +359,20 @@ Pipeline::KeyframeJob Pipeline::RunKeyframeJob(backend::KeyframeInput input,
     job.gated_points = stereo.num_points_gated;
     job.timings.emplace_back("dense stereo", MsSince(stereo_start));
   }
-  if (icp_) AlignKeyframe(&job);
+  if (!producers_.empty()) ProduceMeasurements(&job);
   const Clock::time_point start = Clock::now();
   job.report = window_->AddKeyframe(job.input);
   job.timings.emplace_back("backend: window update", 1e3 * job.report.solve_time_s);
   if (job.report.marginalized) {
     job.timings.emplace_back("backend: marginalization", 1e3 * job.report.marginalization_time_s);
   }
-  if (job.report.accepted) {
-    job.update = MakeUpdate(*window_);
-  } else if (icp_) {
-    icp_->RemoveKeyframe(job.input.t_ns);
-  }
-  if (icp_ && job.report.marginalized) {
-    icp_->SetFinalPose(job.report.marginalized->t_ns, job.report.marginalized->T_world_body());
+  if (job.report.accepted) job.update = MakeUpdate(*window_);
+  for (const auto& producer : producers_) {
+    if (!job.report.accepted) producer->KeyframeRejected(job.input.t_ns);
+    if (job.report.marginalized) {
+      producer->KeyframeFinal(job.report.marginalized->t_ns,
+                              job.report.marginalized->T_world_body());
+    }
   }
   if (!window_->empty()) job.newest = window_->Latest();
   job.time_offset_s = window_->time_offset_s();
@@ -376,33 +380,32 @@ Pipeline::KeyframeJob Pipeline::RunKeyframeJob(backend::KeyframeInput input,
   return job;
 }
 
-void Pipeline::AlignKeyframe(KeyframeJob* job) {
+void Pipeline::ProduceMeasurements(KeyframeJob* job) {
   std::map<int64_t, core::SE3d> T_world_body;
   for (const backend::KeyframeState& k : window_->WindowKeyframes()) {
     T_world_body[k.t_ns] = k.T_world_body();
   }
   backend::KeyframeInput& input = job->input;
   T_world_body[input.t_ns] = *input.T_world_body_guess;
-  const auto log = [&](const char* kind, frontend::IcpResult icp, double ms) {
-    const core::SE3d T_target_source_body =
-        T_body_cam_ * icp.registration.T_target_source * T_body_cam_.inverse();
-    job->icp.push_back(IcpLog{input.t_ns, kind, icp.t_target_ns,
-                              frontend::IcpOutcomeName(icp.outcome), icp.registration,
-                              icp.correction_m, icp.correction_deg, ms, T_target_source_body});
-    if (icp.measurement) input.relative_poses.push_back(std::move(*icp.measurement));
-  };
-  Clock::time_point start = Clock::now();
-  frontend::IcpResult icp =
-      icp_->ProcessKeyframe(input.t_ns, job->cloud_cam, T_world_body, job->intensity_cam);
-  double ms = MsSince(start);
-  job->timings.emplace_back("icp", ms);
-  log("sequential", std::move(icp), ms);
-  if (!icp_->closes_loops()) return;
-  start = Clock::now();
-  icp = icp_->CloseLoop(input.t_ns, T_world_body);
-  ms = MsSince(start);
-  job->timings.emplace_back("icp: loop closure", ms);
-  if (icp.outcome != frontend::IcpOutcome::kNoTarget) log("loop", std::move(icp), ms);
+  frontend::KeyframeData data;
+  data.t_ns = input.t_ns;
+  data.T_world_body = &T_world_body;
+  if (dense_stereo_) {
+    data.cloud_cam = &job->cloud_cam;
+    data.intensity_cam = &job->intensity_cam;
+  }
+  for (const auto& producer : producers_) {
+    frontend::ProducedMeasurements produced = producer->Produce(data);
+    for (const frontend::StageTime& stage : produced.timings) {
+      job->timings.emplace_back(
+          stage.stage.empty() ? producer->name() : producer->name() + ": " + stage.stage, stage.ms);
+    }
+    for (core::RelativePoseMeasurement& relative : produced.relative_poses) {
+      input.relative_poses.push_back(std::move(relative));
+    }
+    produced.relative_poses.clear();
+    job->produced.push_back(std::move(produced));
+  }
 }
 
 void Pipeline::ApplyKeyframeJob(KeyframeJob job) {
@@ -411,9 +414,12 @@ void Pipeline::ApplyKeyframeJob(KeyframeJob job) {
     ++counters_.residual_gate_keyframes;
     counters_.residual_gate_points += job.gated_points;
   }
-  for (IcpLog& icp : job.icp) {
-    ++counters_.icp_outcomes[(icp.kind == "loop" ? "loop_" : "") + icp.outcome];
-    icp_log_.push_back(std::move(icp));
+  for (size_t i = 0; i < job.produced.size(); ++i) {
+    ProducerLog& log = producer_logs_[i];
+    for (const std::string& outcome : job.produced[i].outcomes) {
+      ++counters_.producer_outcomes[log.name][outcome];
+    }
+    for (std::string& row : job.produced[i].log_rows) log.rows.push_back(std::move(row));
   }
   if (job.report.marginalized) {
     RecordMarginalized(job.report);
@@ -432,7 +438,7 @@ void Pipeline::ApplyKeyframeJob(KeyframeJob job) {
   if (config_.run.build_map) {
     clouds_[job.input.t_ns] = {std::move(job.cloud_cam), std::move(job.gated_cam)};
   }
-  frontend_.UpdateFromBackend(job.update);
+  tracker_->UpdateFromBackend(job.update);
   if (!initialization_.done) visual_inputs_[job.input.t_ns] = job.input;
   if (config_.backend.batch.enabled || config_.run.record_measurements) {
     accepted_inputs_.push_back(std::move(job.input));

@@ -1,8 +1,11 @@
 #pragma once
-// The online estimator of `perch run`: the visual frontend tracks every frame, and each
-// keyframe's measurements (observations, new landmarks, the IMU segment since the last
-// keyframe) go to the sliding-window smoother, whose refined poses and landmarks go back
-// to the frontend. Finish() optionally re-optimizes all keyframes with the batch smoother.
+// The online estimator of `perch run`: the tracker (frontend/tracker.h; the visual frontend
+// unless a test plugs in another) tracks every frame, and each keyframe's measurements
+// (observations, new landmarks, the IMU segment since the last keyframe, and what each
+// measurement producer (frontend/measurement_producer.h; ICP) adds) go to the
+// sliding-window smoother, whose refined poses and landmarks go back to the tracker.
+// Finish() optionally re-optimizes all keyframes with the batch smoother. The tracker and
+// the producers come from tools/frontend_factory.h, or are passed in.
 //
 // Frames: the world frame is the backend's, z up. Visual-only pipelines start at the
 // identity. With the IMU factors on, the pipeline starts visual-only (a window without IMU
@@ -29,10 +32,11 @@
 // rectified images; frontend/visual/visual_frontend.h). The pipeline rectifies each pair
 // once, for the visual frontend and for dense stereo.
 //
-// Dense stereo (when the map or ICP needs it) runs on keyframes only. With ICP, each
-// keyframe's cloud is aligned to the earlier keyframes' (frontend/icp/icp_frontend.h),
-// seeded by the window's estimates and the frontend's pose of the new keyframe, and the
-// gated measurement goes into the same window update as the keyframe's other factors.
+// Dense stereo (when the map or a producer needs it) runs on keyframes only. Each producer
+// gets the keyframe's cloud and the window's estimates with the tracker's pose of the new
+// keyframe, and its measurements go into the same window update as the keyframe's other
+// factors (ICP: the keyframe's cloud aligned to the earlier keyframes',
+// frontend/icp/icp_producer.h).
 // With run.build_map, Finish() fuses the accepted keyframes' clouds with the final
 // keyframe poses (tools/map_fusion.h) and evaluates landing on the result.
 //
@@ -64,9 +68,11 @@
 #include "core/sensor_types.h"
 #include "core/trajectory.h"
 #include "factors/imu_preintegration.h"
+#include "frontend/measurement_producer.h"
+#include "frontend/tracker.h"
 #include "frontend/visual/stereo_images.h"
-#include "frontend/visual/visual_frontend.h"
 #include "mapping/point_cloud.h"
+#include "tools/frontend_factory.h"
 #include "tools/keyframe_leveling.h"
 #include "tools/map_fusion.h"
 #include "tools/pipeline_config.h"
@@ -91,8 +97,9 @@ struct PipelineCounters {
   int64_t frames_without_visual_pose = 0;       // lost or reinitialized: the pose is a prediction
   int64_t frames_dead_reckoned = 0;             // of those, dead-reckoned with the IMU
   std::vector<std::string> backend_rejections;  // "t_ns: reason" of dropped keyframes
-  // Keyframes per frontend::IcpOutcome name; loop closures attempted as "loop_<name>".
-  std::map<std::string, int64_t> icp_outcomes;
+  // Per producer name: its keyframes' outcomes (ICP: frontend::IcpOutcome names, loop
+  // closures attempted as "loop_<name>").
+  std::map<std::string, std::map<std::string, int64_t>> producer_outcomes;
   // Dense stereo's residual gate (mapping/dense_stereo.h): keyframe pairs it applied to and
   // the points it dropped from them.
   int64_t residual_gate_keyframes = 0;
@@ -111,19 +118,11 @@ struct FrameLog {
   double frontend_ms = 0.0;
 };
 
-// One ICP alignment of a keyframe, for the run's icp.csv.
-struct IcpLog {
-  int64_t t_ns = 0;
-  std::string kind;         // "sequential" (to the last keyframes) or "loop" (to archived ones)
-  int64_t target_t_ns = 0;  // the keyframe whose frame the target is in (0: none)
-  std::string outcome;      // frontend::IcpOutcome name
-  mapping::RegistrationResult registration;
-  double correction_m = 0.0;
-  double correction_deg = 0.0;
-  double ms = 0.0;
-  // The alignment's result as a relative pose of the bodies, T_target_body_source_body (the
-  // measurement when accepted), to compare with the ground truth.
-  core::SE3d T_target_source_body;
+// A producer's log, for the run's <name>.csv (frontend::MeasurementProducer).
+struct ProducerLog {
+  std::string name;
+  std::string header;  // empty: no log
+  std::vector<std::string> rows;
 };
 
 // The visual-inertial start of an IMU pipeline.
@@ -146,6 +145,10 @@ class Pipeline {
   // core::InputError for unusable calibrations.
   Pipeline(const PipelineConfig& config, const core::StereoRigCalibration& rig,
            std::vector<core::ImuSample> imu);
+  // With these frontends instead of the config's (the config's frontend and icp sections
+  // are then unused).
+  Pipeline(const PipelineConfig& config, const core::StereoRigCalibration& rig,
+           std::vector<core::ImuSample> imu, FrontendParts parts);
   ~Pipeline();
 
   // Frames in strictly increasing time; raw (unrectified) images.
@@ -179,7 +182,8 @@ class Pipeline {
   // The rig the backend models observations with: the rectified cameras.
   core::StereoRigCalibration backend_rig() const;
   const std::vector<FrameLog>& frame_log() const { return frame_log_; }
-  const std::vector<IcpLog>& icp_log() const { return icp_log_; }
+  // One per producer, in their order.
+  const std::vector<ProducerLog>& producer_logs() const { return producer_logs_; }
   const PipelineCounters& counters() const { return counters_; }
   // The final camera-IMU time offset estimate [ns] the outputs are shifted by (0 without
   // backend.factors.time_offset); valid after Finish().
@@ -225,18 +229,17 @@ class Pipeline {
     mapping::PointCloud cloud_cam;
     mapping::Intensities intensity_cam;
     mapping::PointCloud gated_cam;
-    int gated_points = -1;  // DenseStereoResult::num_points_gated
-    std::vector<IcpLog> icp;
-    frontend::BackendUpdate update;                       // when accepted
-    std::optional<backend::KeyframeState> newest;         // the window's newest keyframe after it
-    double time_offset_s = 0.0;                           // the window's estimate after it
-    std::vector<std::pair<std::string, double>> timings;  // stage, ms
+    int gated_points = -1;                                 // DenseStereoResult::num_points_gated
+    std::vector<frontend::ProducedMeasurements> produced;  // one per producer
+    frontend::BackendUpdate update;                        // when accepted
+    std::optional<backend::KeyframeState> newest;          // the window's newest keyframe after it
+    double time_offset_s = 0.0;                            // the window's estimate after it
+    std::vector<std::pair<std::string, double>> timings;   // stage, ms
   };
   // Runs on the job thread (or inline with backend_lag_frames 0).
   KeyframeJob RunKeyframeJob(backend::KeyframeInput input, frontend::StereoImages rectified);
-  // The keyframe's ICP measurements (sequential and loop closure, if accepted) go into
-  // `job->input`.
-  void AlignKeyframe(KeyframeJob* job);
+  // The producers' measurements of the keyframe go into `job->input`.
+  void ProduceMeasurements(KeyframeJob* job);
   void ApplyKeyframeJob(KeyframeJob job);
   void JoinKeyframeJob();
   void RecordEstimate(const backend::KeyframeState& state,
@@ -259,9 +262,9 @@ class Pipeline {
   std::vector<core::ImuSample> imu_;
   std::unique_ptr<core::StereoRectifier> rectifier_;
   core::SE3d T_body_cam_;  // rectified left camera
-  frontend::VisualFrontend frontend_;
+  std::unique_ptr<frontend::Tracker> tracker_;
+  std::vector<std::unique_ptr<frontend::MeasurementProducer>> producers_;
   std::unique_ptr<mapping::DenseStereo> dense_stereo_;  // when needed
-  std::unique_ptr<frontend::IcpFrontend> icp_;          // when enabled
   std::map<int64_t, KeyframeCloud> clouds_;             // run.build_map
   std::optional<FusedMap> map_;
   std::unique_ptr<backend::SlidingWindowSmoother> window_;
@@ -293,7 +296,7 @@ class Pipeline {
   core::Trajectory dead_reckoned_frames_;
   core::Trajectory keyframes_;
   std::vector<FrameLog> frame_log_;
-  std::vector<IcpLog> icp_log_;
+  std::vector<ProducerLog> producer_logs_;
   PipelineCounters counters_;
   std::optional<backend::BatchReport> batch_report_;
   StageTimings timings_;

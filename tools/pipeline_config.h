@@ -23,6 +23,9 @@
 namespace perch::tools {
 
 struct RunConfig {
+  // The per-frame tracker (tools/frontend_factory.h): "visual", the semi-direct stereo
+  // frontend configured by the `frontend` section.
+  std::string tracker = "visual";
   // Integrate the gyro between frames as the frontend's rotation prior (needs an IMU).
   bool gyro_rotation_prior = true;
   // Dense stereo per keyframe, fused with the final poses into a map that is evaluated
@@ -45,6 +48,7 @@ struct RunConfig {
 
   template <class V>
   void Visit(V& v) {
+    v("tracker", tracker);
     v("gyro_rotation_prior", gyro_rotation_prior);
     v("build_map", build_map);
     v("backend_lag_frames", backend_lag_frames);
@@ -52,6 +56,8 @@ struct RunConfig {
     v("record_measurements", record_measurements);
   }
   void Validate() const {
+    core::RequireConfig(tracker == "visual", "tracker",
+                        "unknown tracker '" + tracker + "' (known: visual)");
     core::RequireConfig(backend_lag_frames >= 0, "backend_lag_frames",
                         "must be 0 or more (got " + std::to_string(backend_lag_frames) + ")");
   }
@@ -86,7 +92,6 @@ struct PipelineConfig {
                         "needs backend.factors.icp.enabled: true");
   }
   bool uses_imu() const { return backend.factors.imu.enabled || run.gyro_rotation_prior; }
-  bool needs_dense_stereo() const { return run.build_map || icp.enabled; }
 };
 
 }  // namespace perch::tools

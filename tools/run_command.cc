@@ -92,7 +92,6 @@ const std::vector<std::string> kOutputs = {"trajectory_frames.tum",
                                            "keyframe_covariances.csv",
                                            "keyframe_nees.csv",
                                            "frames.csv",
-                                           "icp.csv",
                                            "measurements",
                                            "config.yaml",
                                            "report.json",
@@ -236,23 +235,10 @@ std::string FrameLogCsv(const std::vector<FrameLog>& log) {
   return out.str();
 }
 
-std::string IcpLogCsv(const std::vector<IcpLog>& log) {
-  std::ostringstream out;
-  out << "#timestamp [ns],kind,target_timestamp [ns],outcome,iterations,source_points,"
-         "target_points,inliers,photometric_inliers,inlier_fraction,rms_residual_m,"
-         "rms_intensity,rank,"
-         "constrained_axes,correction_m,correction_deg,icp_ms,tx,ty,tz,qx,qy,qz,qw,failure\n";
-  for (const IcpLog& l : log) {
-    const mapping::RegistrationResult& r = l.registration;
-    out << l.t_ns << ',' << l.kind << ',' << l.target_t_ns << ',' << l.outcome << ','
-        << r.iterations << ',' << r.num_source_points << ',' << r.num_target_points << ','
-        << r.num_inliers << ',' << r.num_photometric << ',' << Fixed(r.inlier_fraction, 3) << ','
-        << Fixed(r.rms_residual_m, 4) << ',' << Fixed(r.rms_intensity, 2) << ','
-        << r.degeneracy.rank << ',' << r.degeneracy.ConstrainedAxes() << ','
-        << Fixed(l.correction_m, 4) << ',' << Fixed(l.correction_deg, 3) << ',' << Fixed(l.ms, 2)
-        << ',' << PoseCsv(l.T_target_source_body) << ",\"" << r.failure << "\"\n";
-  }
-  return out.str();
+std::string ProducerLogCsv(const ProducerLog& log) {
+  std::string csv = log.header + "\n";
+  for (const std::string& row : log.rows) csv += row + "\n";
+  return csv;
 }
 
 // The initialization's state against the ground truth at its time (nearest row within
@@ -397,13 +383,17 @@ Json ReportJson(const RunOptions& options, const Pipeline& pipeline, const RunSu
         {"frames_without_visual_pose", c.frames_without_visual_pose},
         {"frames_dead_reckoned", c.frames_dead_reckoned},
         {"backend_rejections", c.backend_rejections},
-        {"icp_outcomes", c.icp_outcomes},
         {"residual_gate_keyframes", c.residual_gate_keyframes},
         {"residual_gate_points", c.residual_gate_points}}},
       {"backend_health", HealthJson(pipeline.window_health())},
       {"initialization", InitializationJson(pipeline, dataset)},
       {"timing", TimingJson(pipeline.timings())},
       {"metrics", metrics}};
+  for (const ProducerLog& log : pipeline.producer_logs()) {
+    const auto outcomes = c.producer_outcomes.find(log.name);
+    report["counters"][log.name + "_outcomes"] =
+        outcomes == c.producer_outcomes.end() ? Json::object() : Json(outcomes->second);
+  }
   if (!map.is_null()) report["map"] = map;
   if (pipeline.batch_report()) {
     const backend::BatchReport& b = *pipeline.batch_report();
@@ -522,9 +512,11 @@ std::string ReportText(const Json& report) {
   out << SkippedText(report["dataset_checks"]);
   out << InitializationText(report["initialization"]);
   if (report.contains("consistency")) out << ConsistencyText(report["consistency"]);
-  if (!c["icp_outcomes"].empty()) {
-    out << "icp alignments:";
-    for (const auto& [outcome, n] : c["icp_outcomes"].items()) out << " " << outcome << " " << n;
+  for (const auto& [key, outcomes] : c.items()) {
+    const size_t suffix = key.rfind("_outcomes");
+    if (suffix == std::string::npos || suffix + 9 != key.size() || outcomes.empty()) continue;
+    out << key.substr(0, suffix) << " outcomes:";
+    for (const auto& [outcome, n] : outcomes.items()) out << " " << outcome << " " << n;
     out << "\n";
   }
   if (report.contains("map")) {
@@ -681,7 +673,9 @@ int RunRun(const RunOptions& options) {
   cv::setNumThreads(1);
   Pipeline pipeline(config, rig, flight.imu);
   const fs::path out_dir(options.out_dir);
-  PrepareOutputFolder(out_dir, options.force, kOutputs);
+  std::vector<std::string> outputs = kOutputs;
+  for (const ProducerLog& log : pipeline.producer_logs()) outputs.push_back(log.name + ".csv");
+  PrepareOutputFolder(out_dir, options.force, outputs);
 
   RunSummary run;
   ImageChecks images_check(read, flight.frames.size());
@@ -733,7 +727,11 @@ int RunRun(const RunOptions& options) {
   if (config.run.record_measurements) {
     WriteRecordedMeasurements(out_dir / "measurements", Recording(pipeline, options, dataset));
   }
-  if (config.icp.enabled) core::WriteFileAtomic(out_dir / "icp.csv", IcpLogCsv(pipeline.icp_log()));
+  for (const ProducerLog& log : pipeline.producer_logs()) {
+    if (!log.header.empty()) {
+      core::WriteFileAtomic(out_dir / (log.name + ".csv"), ProducerLogCsv(log));
+    }
+  }
   core::WriteFileAtomic(out_dir / "config.yaml", core::ConfigToYaml(config));
   RunEvaluation evaluation;
   if (ground_truth) {

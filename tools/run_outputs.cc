@@ -3,6 +3,7 @@
 #include <sstream>
 #include <system_error>
 
+#include "core/csv_format.h"
 #include "core/error.h"
 #include "tools/text_table.h"
 
@@ -34,23 +35,13 @@ void PrepareOutputFolder(const fs::path& dir, bool force, const std::vector<std:
   if (error) throw core::OutputError("cannot create " + dir.string() + ": " + error.message());
 }
 
-std::string PoseCsv(const core::SE3d& T) {
-  const Eigen::Vector3d& t = T.translation();
-  const Eigen::Quaterniond& q = T.quaternion();
-  std::ostringstream out;
-  out << Fixed(t.x(), 5) << ',' << Fixed(t.y(), 5) << ',' << Fixed(t.z(), 5) << ','
-      << Fixed(q.x(), 7) << ',' << Fixed(q.y(), 7) << ',' << Fixed(q.z(), 7) << ','
-      << Fixed(q.w(), 7);
-  return out.str();
-}
-
 std::string KeyframeStatesCsv(const std::map<int64_t, backend::KeyframeState>& states,
                               int64_t time_offset_ns) {
   std::ostringstream out;
   out << "#timestamp [ns],tx,ty,tz,qx,qy,qz,qw,vx [m/s],vy,vz,bgx [rad/s],bgy,bgz,"
          "bax [m/s^2],bay,baz\n";
   for (const auto& [t_ns, state] : states) {
-    out << t_ns - time_offset_ns << ',' << PoseCsv(state.T_world_body());
+    out << t_ns - time_offset_ns << ',' << core::PoseCsv(state.T_world_body());
     for (const auto* block : {&state.velocity, &state.gyro_bias, &state.accel_bias}) {
       for (double value : *block) out << ',' << Fixed(value, 7);
     }

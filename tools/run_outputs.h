@@ -21,9 +21,6 @@ namespace perch::tools {
 void PrepareOutputFolder(const std::filesystem::path& dir, bool force,
                          const std::vector<std::string>& outputs);
 
-// "tx,ty,tz,qx,qy,qz,qw" of a pose, as in TUM files.
-std::string PoseCsv(const core::SE3d& T);
-
 // keyframe_states.csv: pose, velocity, biases, stamped t_ns - time_offset_ns (the IMU's
 // clock, as the trajectories; tools/pipeline.h).
 std::string KeyframeStatesCsv(const std::map<int64_t, backend::KeyframeState>& states,

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "core/csv_format.h"
+
 namespace perch::tools {
 
 std::string Format(const char* format, double value) {
@@ -11,11 +13,7 @@ std::string Format(const char* format, double value) {
   return text;
 }
 
-std::string Fixed(double value, int decimals) {
-  char text[64];
-  std::snprintf(text, sizeof(text), "%.*f", decimals, value);
-  return text;
-}
+std::string Fixed(double value, int decimals) { return core::FixedDecimals(value, decimals); }
 
 TextTable::TextTable(std::vector<std::string> header, std::string align)
     : align_(std::move(align)) {

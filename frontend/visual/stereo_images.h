@@ -1,5 +1,5 @@
 #pragma once
-// The stereo payload of a FrameInput (frontend/frontend.h) for image frontends.
+// The stereo payload of a FrameInput (frontend/tracker.h) for image frontends.
 
 #include <opencv2/core.hpp>
 

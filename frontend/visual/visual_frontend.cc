@@ -127,7 +127,20 @@ FrameResult VisualFrontend::ProcessFrame(const FrameInput& input) {
   has_last_ = true;
   result.T_world_body = last_.T_world_cam * camera_.T_cam_body();
   timings_.total_ms = MsSince(start);
+  result.keyframe_reason = result.is_keyframe ? KeyframeReasonName(last_keyframe_reason_) : "none";
+  result.timings = {{"sparse alignment", timings_.sparse_alignment_ms},
+                    {"feature alignment", timings_.feature_alignment_ms},
+                    {"pose refinement", timings_.pose_refinement_ms}};
+  if (result.is_keyframe) result.timings.push_back({"keyframe", timings_.keyframe_ms});
   return result;
+}
+
+std::map<int64_t, core::SE3d> VisualFrontend::KeyframePoses() const {
+  std::map<int64_t, core::SE3d> poses;
+  for (const auto& keyframe : map_.keyframes()) {
+    poses[keyframe.t_ns] = keyframe.T_world_cam * camera_.T_cam_body();
+  }
+  return poses;
 }
 
 void VisualFrontend::StartMap(Frame* frame, const cv::Mat& right, TrackingStatus status,

@@ -23,13 +23,14 @@
 //   that fails); the status says so and the pose of such frames is the prediction.
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
 
 #include "core/calibration.h"
 #include "core/stereo_rectifier.h"
-#include "frontend/frontend.h"
+#include "frontend/tracker.h"
 #include "frontend/visual/frame.h"
 #include "frontend/visual/frame_tracker.h"
 #include "frontend/visual/keyframe_builder.h"
@@ -55,7 +56,7 @@ struct VisualFrameTimings {
   double total_ms = 0.0;  // the whole call, rectification included
 };
 
-class VisualFrontend : public Frontend {
+class VisualFrontend : public Tracker {
  public:
   // Takes raw or rectified stereo pairs of this rig. Throws core::InputError or
   // core::DegenerateInputError when the rig cannot be rectified (core/stereo_rectifier.h),
@@ -70,10 +71,12 @@ class VisualFrontend : public Frontend {
   // or type, raw images without a rig calibration, or a t_ns not after the previous one.
   FrameResult ProcessFrame(const FrameInput& input) override;
   void UpdateFromBackend(const BackendUpdate& update) override;
+  // T_world_body of the local map's keyframes.
+  std::map<int64_t, core::SE3d> KeyframePoses() const override;
 
   const StereoCamera& camera() const { return camera_; }
+  // Every stage's time of the last frame (FrameResult::timings has the main ones).
   const VisualFrameTimings& last_timings() const { return timings_; }
-  KeyframeReason last_keyframe_reason() const { return last_keyframe_reason_; }
   const LocalMap& map() const { return map_; }
 
  private:

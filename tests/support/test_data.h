@@ -15,7 +15,8 @@ std::filesystem::path FindSharedData(const std::string& relative);
 // The repository root (for configs/ and other shipped files).
 std::filesystem::path SourceDir();
 
-// A fresh, empty folder unique to the running test; removed at the start of the next run.
+// A fresh, empty folder unique to the running test and process; removed by a later run
+// once its process is gone.
 std::filesystem::path MakeTempDir();
 
 }  // namespace perch::test

@@ -1,19 +1,17 @@
 #pragma once
-// The interface every frontend implements (visual/ now; point+line features and LiDAR/depth
-// clouds later), so that tools/ can drive any of them and hand their measurements to the
-// backend without either side knowing the other.
+// The per-frame tracker role of a pipeline (DESIGN.md: frontend roles): exactly one per
+// pipeline (the visual frontend today), it gives every frame a pose and a tracking status,
+// proposes keyframes, and on keyframes emits the landmark observations (core/measurements.h)
+// the backend turns into factors. After each backend step the caller returns the refined
+// keyframe poses and landmark positions through UpdateFromBackend. Per-keyframe
+// measurement producers (ICP, ...) are the other role (frontend/measurement_producer.h).
 //
-// Per frame the caller passes a FrameInput and gets a FrameResult: a pose for every frame,
-// and on keyframes the measurements (core/measurements.h) the backend turns into factors.
-// After each backend step the caller returns the refined keyframe poses and landmark
-// positions through UpdateFromBackend.
-//
-// This header stays free of OpenCV and of any sensor library: sensor payloads are
+// The header is free of OpenCV and of any sensor library: sensor payloads are
 // forward-declared structs that each frontend family defines in its own header (stereo
-// images: frontend/visual/stereo_images.h). A frontend throws core::InputError when the
+// images: frontend/visual/stereo_images.h). A tracker throws core::InputError when the
 // payload it needs is missing or unusable.
 //
-// Frames: body is the rig's body frame (EuRoC: the IMU), world the frontend's map frame,
+// Frames: body is the rig's body frame (EuRoC: the IMU), world the tracker's map frame,
 // fixed by the pose of the first frame (identity unless SetInitialPose said otherwise).
 
 #include <Eigen/Core>
@@ -77,10 +75,17 @@ struct FrameCounters {
   int alignment_iterations = 0;
 };
 
+// Wall time of one stage of a frame [ms], named for the run report.
+struct StageTime {
+  std::string stage;
+  double ms = 0.0;
+};
+
 struct FrameResult {
   int64_t t_ns = 0;
   core::SE3d T_world_body;
   bool is_keyframe = false;
+  std::string keyframe_reason = "none";  // why this frame is a keyframe (tracker-specific)
   TrackingStatus status = TrackingStatus::kTracking;
   // Keyframes only: the observations made at this keyframe (new and old landmarks).
   std::optional<core::KeyframeObservations> observations;
@@ -88,6 +93,7 @@ struct FrameResult {
   // result as) its first observation.
   std::vector<core::NewLandmark> new_landmarks;
   FrameCounters counters;
+  std::vector<StageTime> timings;  // the tracker's stages, in its order
 };
 
 // The backend's estimates after an optimization. Keyframes are named by their t_ns (as in
@@ -97,9 +103,9 @@ struct BackendUpdate {
   std::unordered_map<uint64_t, Eigen::Vector3d> p_world_by_landmark_id;
 };
 
-class Frontend {
+class Tracker {
  public:
-  virtual ~Frontend() = default;
+  virtual ~Tracker() = default;
 
   // Short name for reports, e.g. "visual".
   virtual std::string name() const = 0;
@@ -108,11 +114,13 @@ class Frontend {
   virtual void SetInitialPose(const core::SE3d& T_world_body) = 0;
   // Frames must come in strictly increasing t_ns.
   virtual FrameResult ProcessFrame(const FrameInput& input) = 0;
-  // Moves the frontend's keyframes and landmarks onto the backend's estimates; the poses of
+  // Moves the tracker's keyframes and landmarks onto the backend's estimates; the poses of
   // later frames and keyframes (an update may arrive a few frames late, see
   // tools/pipeline.h) follow the correction of the newest updated keyframe, so they do not
   // jump.
   virtual void UpdateFromBackend(const BackendUpdate& update) = 0;
+  // The tracker's current pose of each of its keyframes, by t_ns.
+  virtual std::map<int64_t, core::SE3d> KeyframePoses() const = 0;
 };
 
 }  // namespace perch::frontend
