@@ -176,12 +176,13 @@ void FactorGraph::AddResidualBlock(Factor* factor) {
   factor->fej.reset();
   ceres::CostFunction* cost = factor->cost.get();
   if (any_frozen) {
-    const auto* native = dynamic_cast<const FirstEstimateCostFunction*>(factor->cost.get());
+    const auto* native =
+        dynamic_cast<const factors::FirstEstimateCostFunction*>(factor->cost.get());
     if (native != nullptr) {
       factor->fej = native->WithFrozenValues(frozen_values);
     } else {
-      factor->fej = std::make_unique<FejCostFunction>(factor->cost.get(), std::move(frozen_values),
-                                                      std::move(manifolds));
+      factor->fej = std::make_unique<factors::FejCostFunction>(
+          factor->cost.get(), std::move(frozen_values), std::move(manifolds));
     }
     cost = factor->fej.get();
   }

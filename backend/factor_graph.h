@@ -6,7 +6,7 @@
 // can be switched off (an ablation): its factors are removed and later ones are not
 // added. Switching it on again only affects factors added afterwards.
 //
-// First-estimate Jacobians (backend/fej_cost_function.h): FreezeLinearizationPoint copies a
+// First-estimate Jacobians (factors/fej_cost_function.h): FreezeLinearizationPoint copies a
 // block's current value; from then on every factor touching the block, existing or new,
 // is evaluated through a FejCostFunction that takes its Jacobians at the frozen values (or
 // through the factor's own FirstEstimateCostFunction::WithFrozenValues when it has one).
@@ -30,7 +30,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "backend/fej_cost_function.h"
+#include "factors/fej_cost_function.h"
 
 namespace perch::backend {
 

@@ -372,14 +372,14 @@ void KeyframeGraph::AddVisualFactor(LandmarkRecord* landmark, LandmarkObservatio
     const Eigen::Vector4d inverse_sigmas(
         1.0 / observation->sigma_px[0], 1.0 / observation->sigma_px[0],
         1.0 / observation->sigma_px[1], 1.0 / observation->sigma_px[1]);
-    cost = std::make_unique<AnalyticReprojectionCost<2>>(
-        std::array<const RigCamera*, 2>{&cameras_[0], &cameras_[1]}, uv,
+    cost = std::make_unique<factors::ReprojectionCostFunction<2>>(
+        std::array<const factors::ReprojectionCamera*, 2>{&cameras_[0], &cameras_[1]}, uv,
         inverse_sigmas.asDiagonal());
   } else {
     const int camera = observation->seen[0] ? 0 : 1;
-    cost = std::make_unique<AnalyticReprojectionCost<1>>(
-        std::array<const RigCamera*, 1>{&cameras_[camera]}, observation->uv_px[camera],
-        Eigen::Matrix2d::Identity() / observation->sigma_px[camera]);
+    cost = std::make_unique<factors::ReprojectionCostFunction<1>>(
+        std::array<const factors::ReprojectionCamera*, 1>{&cameras_[camera]},
+        observation->uv_px[camera], Eigen::Matrix2d::Identity() / observation->sigma_px[camera]);
   }
   observation->factor = graph_.AddFactor(
       FactorSource::kVisual, std::move(cost), MakeLossPtr(config_.factors.visual.loss),

@@ -9,8 +9,8 @@
 // - Priors (factors.priors): on the first keyframe, the pose prior (the gauge) and the
 //   velocity and bias priors.
 // - Visual: one reprojection factor per (landmark, keyframe), stereo when both cameras
-//   saw it (backend/analytic_reprojection_cost.h, the residual of
-//   factors/reprojection_factor.h with analytic Jacobians). A landmark becomes a state once
+//   saw it (factors::ReprojectionCostFunction, factors/reprojection_factor.h, with analytic
+//   Jacobians). A landmark becomes a state once
 //   visual.min_observing_keyframes keyframes see it (its earlier observations then get their
 //   factors too), and stops being one when removals bring it below.
 // - Time offset (factors.time_offset.enabled): one 1-double block td shared by all IMU
@@ -41,7 +41,6 @@
 #include <unordered_map>
 #include <vector>
 
-#include "backend/analytic_reprojection_cost.h"
 #include "backend/backend_config.h"
 #include "backend/factor_graph.h"
 #include "backend/health.h"
@@ -50,6 +49,7 @@
 #include "backend/window_solver.h"
 #include "core/calibration.h"
 #include "factors/imu_preintegration.h"
+#include "factors/reprojection_factor.h"
 
 namespace perch::backend {
 
@@ -180,7 +180,7 @@ class KeyframeGraph {
 
   BackendConfig config_;
   core::StereoRigCalibration rig_;
-  std::vector<RigCamera> cameras_;  // before graph_: the factors point at them
+  std::vector<factors::ReprojectionCamera> cameras_;  // before graph_: the factors point at them
   FactorGraph graph_;
   std::map<int64_t, KeyframeRecord> keyframes_;  // map nodes: stable state addresses
   std::map<uint64_t, LandmarkRecord> landmarks_;

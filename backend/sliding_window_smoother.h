@@ -6,7 +6,7 @@
 //
 // Marginalization and first-estimate Jacobians (window.first_estimate_jacobians): the
 // states the new prior touches get their linearization point frozen at that moment, and
-// every factor on them takes its Jacobians there (backend/fej_cost_function.h); the prior
+// every factor on them takes its Jacobians there (factors/fej_cost_function.h); the prior
 // itself is anchored at the frozen values. The Hessian of the window then keeps the four
 // unobservable directions of VIO (x, y, z, yaw) in its null space
 // (tests/backend/marginalization_null_space_test.cc).

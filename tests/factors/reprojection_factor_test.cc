@@ -1,3 +1,7 @@
+// The autodiff factor (zero at the truth, whitening, Jacobians, failures) and the analytic
+// cost function against it (residual and tangent Jacobians, mono and stereo, with and
+// without frozen values; its first-estimate copy against the generic FejCostFunction).
+
 #include "factors/reprojection_factor.h"
 
 #include <ceres/gradient_checker.h>
@@ -11,7 +15,9 @@
 #include "core/calibration.h"
 #include "core/camera_model.h"
 #include "core/lie.h"
+#include "factors/fej_cost_function.h"
 #include "factors/pose_manifold.h"
+#include "tests/support/downward_stereo_rig.h"
 #include "tests/support/factor_checks.h"
 
 namespace perch::factors {
@@ -195,6 +201,168 @@ TEST(ReprojectionFactorTest, StereoReturnsFalseWhenBehindEitherCamera) {
       {cameras[1], cameras[0]}, Eigen::Vector4d(300.0, 200.0, 300.0, 200.0),
       StereoReprojectionFactor::SqrtInformation::Identity()));
   EXPECT_FALSE(Evaluate(*stereo_swapped, T_world_body, p_world).ok);
+}
+
+// ReprojectionCostFunction, on the downward rig of the synthetic flights with a strong
+// radial-tangential distortion.
+
+using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+core::StereoRigCalibration DistortedRig() {
+  core::StereoRigCalibration rig = test::DownwardStereoRig();
+  for (core::CameraCalibration* camera : {&rig.left, &rig.right}) {
+    camera->distortion_model = core::DistortionModel::kRadialTangential;
+    camera->distortion = {-0.28, 0.07, 2e-4, -1e-4};
+  }
+  return rig;
+}
+
+// Residual and Jacobians (the pose's in the solver tangent) of a cost at (pose, p_world).
+struct Linearization {
+  bool ok = false;
+  Eigen::VectorXd residual;
+  RowMajorMatrix pose_tangent;  // residual x 6
+  RowMajorMatrix landmark;      // residual x 3
+};
+
+Linearization Linearize(const ceres::CostFunction& cost, const std::array<double, 7>& pose,
+                        const Eigen::Vector3d& p_world) {
+  const int rows = cost.num_residuals();
+  Linearization e;
+  e.residual.resize(rows);
+  RowMajorMatrix pose_ambient(rows, 7);
+  e.landmark.resize(rows, 3);
+  const double* parameters[] = {pose.data(), p_world.data()};
+  double* jacobians[] = {pose_ambient.data(), e.landmark.data()};
+  e.ok = cost.Evaluate(parameters, e.residual.data(), jacobians);
+  RowMajorMatrix P(7, 6);
+  PoseManifold().PlusJacobian(pose.data(), P.data());
+  e.pose_tangent = pose_ambient * P;
+  return e;
+}
+
+// The analytic form's linearization a against the autodiff one b.
+void ExpectAnalyticMatchesAutodiff(const Linearization& a, const Linearization& b, int trial) {
+  EXPECT_LT((a.residual - b.residual).norm(), 1e-9 * (1.0 + b.residual.norm())) << trial;
+  EXPECT_LT((a.pose_tangent - b.pose_tangent).norm(), 1e-8 * b.pose_tangent.norm()) << trial;
+  EXPECT_LT((a.landmark - b.landmark).norm(), 1e-8 * b.landmark.norm()) << trial;
+}
+
+// A body pose about 1.5 m above the ground, tilted by about 0.2 rad, any yaw.
+core::SE3d HoverPose(std::mt19937* rng, std::normal_distribution<double>* normal) {
+  const auto n = [&] { return (*normal)(*rng); };
+  return core::SE3d(core::ExpSO3(Eigen::Vector3d(0.2 * n(), 0.2 * n(), n())),
+                    Eigen::Vector3d(n(), n(), 1.5 + 0.2 * n()));
+}
+
+// A ground point 1.5 m below the body, in view of the downward rig.
+Eigen::Vector3d PointBelow(const core::SE3d& T_world_body, std::mt19937* rng,
+                           std::normal_distribution<double>* normal) {
+  const auto n = [&] { return (*normal)(*rng); };
+  return T_world_body.translation() + Eigen::Vector3d(0.4 * n(), 0.4 * n(), -1.5);
+}
+
+template <int N>
+void CompareAtRandomPoints(const std::array<const ReprojectionCamera*, N>& cameras,
+                           const std::array<ReprojectionCamera, N>& autodiff_cameras) {
+  std::mt19937 rng(4);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  int compared = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const core::SE3d T_world_body = HoverPose(&rng, &normal);
+    const Eigen::Vector3d p_world = PointBelow(T_world_body, &rng, &normal);
+    Eigen::Matrix<double, 2 * N, 1> uv;
+    for (int i = 0; i < 2 * N; ++i) uv(i) = 320.0 + 50.0 * normal(rng);
+    Eigen::Matrix<double, 2 * N, 2 * N> S = Eigen::Matrix<double, 2 * N, 2 * N>::Identity();
+    S(0, 1) = 0.3;  // a non-diagonal whitening
+    const ReprojectionCostFunction<N> analytic(cameras, uv, S);
+    const std::unique_ptr<ceres::CostFunction> autodiff(
+        ReprojectionFactor<N>::Create(autodiff_cameras, uv, S));
+    const std::array<double, 7> pose = PoseToArray(T_world_body);
+    const Linearization a = Linearize(analytic, pose, p_world);
+    const Linearization b = Linearize(*autodiff, pose, p_world);
+    ASSERT_EQ(a.ok, b.ok) << trial;
+    if (!a.ok) continue;
+    ++compared;
+    ExpectAnalyticMatchesAutodiff(a, b, trial);
+  }
+  EXPECT_GE(compared, 30);
+}
+
+TEST(ReprojectionCostFunctionTest, MatchesTheAutodiffFactor) {
+  const core::StereoRigCalibration rig = DistortedRig();
+  const ReprojectionCamera left(rig.left);
+  const ReprojectionCamera right(rig.right);
+  CompareAtRandomPoints<1>({&right}, {right});
+  CompareAtRandomPoints<2>({&left, &right}, {left, right});
+}
+
+// Frozen pose, frozen landmark or both, each at a perturbed copy of the current value. The
+// analytic copy agrees with FejCostFunction around the analytic cost (same arithmetic,
+// tight bounds) and around the autodiff factor (bounds of MatchesTheAutodiffFactor).
+template <int N>
+void CompareFrozenAtRandomPoints(const std::array<const ReprojectionCamera*, N>& cameras,
+                                 const std::array<ReprojectionCamera, N>& autodiff_cameras) {
+  const PoseManifold pose_manifold;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  int compared = 0;
+  for (int trial = 0; trial < 30; ++trial) {
+    const core::SE3d T_world_body = HoverPose(&rng, &normal);
+    const core::SE3d T_frozen =
+        T_world_body * core::SE3d(core::ExpSO3(Eigen::Vector3d(0.02 * normal(rng), 0.0, 0.05)),
+                                  Eigen::Vector3d(0.03 * normal(rng), 0.02, 0.0));
+    const Eigen::Vector3d p_world = PointBelow(T_world_body, &rng, &normal);
+    const Eigen::Vector3d p_world_frozen = p_world + Eigen::Vector3d(0.02, -0.01, 0.03);
+    const std::array<double, 7> pose = PoseToArray(T_world_body);
+    const std::array<double, 7> pose_frozen = PoseToArray(T_frozen);
+    const Eigen::Vector4d uv_stereo(300.0 + 20.0 * normal(rng), 250.0, 280.0, 250.0);
+    const Eigen::Matrix<double, 2 * N, 1> uv = uv_stereo.head<2 * N>();
+    const Eigen::Matrix<double, 2 * N, 2 * N> S = Eigen::Matrix<double, 2 * N, 2 * N>::Identity();
+    const ReprojectionCostFunction<N> cost(cameras, uv, S);
+    const std::unique_ptr<ceres::CostFunction> autodiff(
+        ReprojectionFactor<N>::Create(autodiff_cameras, uv, S));
+    const std::vector<std::vector<const double*>> frozen_sets = {
+        {pose_frozen.data(), nullptr},
+        {nullptr, p_world_frozen.data()},
+        {pose_frozen.data(), p_world_frozen.data()}};
+    for (const std::vector<const double*>& frozen : frozen_sets) {
+      const std::unique_ptr<ceres::CostFunction> native = cost.WithFrozenValues(frozen);
+      const FejCostFunction generic(&cost, frozen, {&pose_manifold, nullptr});
+      const FejCostFunction generic_autodiff(autodiff.get(), frozen, {&pose_manifold, nullptr});
+      const Linearization a = Linearize(*native, pose, p_world);
+      const Linearization b = Linearize(generic, pose, p_world);
+      const Linearization c = Linearize(generic_autodiff, pose, p_world);
+      ASSERT_EQ(a.ok, b.ok) << trial;
+      ASSERT_EQ(a.ok, c.ok) << trial;
+      if (!a.ok) continue;
+      ++compared;
+      EXPECT_EQ(a.residual, b.residual) << trial;
+      EXPECT_LT((a.pose_tangent - b.pose_tangent).norm(), 1e-10 * b.pose_tangent.norm()) << trial;
+      EXPECT_LT((a.landmark - b.landmark).norm(), 1e-10 * b.landmark.norm()) << trial;
+      ExpectAnalyticMatchesAutodiff(a, c, trial);
+    }
+  }
+  EXPECT_GE(compared, 60);
+}
+
+TEST(ReprojectionCostFunctionTest, FrozenCopyMatchesTheGenericDecorator) {
+  const core::StereoRigCalibration rig = DistortedRig();
+  const ReprojectionCamera left(rig.left);
+  const ReprojectionCamera right(rig.right);
+  CompareFrozenAtRandomPoints<2>({&left, &right}, {left, right});
+  CompareFrozenAtRandomPoints<1>({&left}, {left});
+}
+
+TEST(ReprojectionCostFunctionTest, FailsBehindTheCamera) {
+  const core::StereoRigCalibration rig = test::DownwardStereoRig();
+  const ReprojectionCamera left(rig.left);
+  const ReprojectionCostFunction<1> cost({&left}, Eigen::Vector2d(320, 240),
+                                         Eigen::Matrix2d::Identity());
+  const std::array<double, 7> pose = PoseToArray(core::SE3d());
+  const Eigen::Vector3d above(0.0, 0.0, 1.0);  // the camera looks down
+  EXPECT_FALSE(Linearize(cost, pose, above).ok);
+  EXPECT_TRUE(Linearize(cost, pose, Eigen::Vector3d(0.0, 0.0, -1.0)).ok);
 }
 
 }  // namespace

@@ -27,12 +27,13 @@
 #include <memory>
 #include <vector>
 
-namespace perch::backend {
+namespace perch::factors {
 
 // A cost function that can take its Jacobians at frozen values itself. The decorator
-// evaluates its inner cost twice and re-projects every manifold Jacobian; a reprojection
-// factor (most of a window's factors, nearly all on frozen poses) does it in one pass at
-// the price of one more projection (tools/bench/backend_bench.cc).
+// evaluates its inner cost twice and re-projects every manifold Jacobian; the analytic
+// reprojection cost (factors/reprojection_factor.h; most of a window's factors, nearly all
+// on frozen poses) does it in one pass at the price of one more projection
+// (tools/bench/backend_bench.cc).
 class FirstEstimateCostFunction {
  public:
   virtual ~FirstEstimateCostFunction() = default;
@@ -59,9 +60,9 @@ class FejCostFunction final : public ceres::CostFunction {
   const ceres::CostFunction* inner_;
   std::vector<const double*> frozen_values_;
   std::vector<const ceres::Manifold*> manifolds_;
-  std::vector<bool> is_pose_;  // manifold is factors::PoseManifold (fast path)
+  std::vector<bool> is_pose_;  // manifold is PoseManifold (fast path)
   // PlusJacobian at the frozen value, for frozen pose blocks.
   std::vector<Eigen::Matrix<double, 7, 6, Eigen::RowMajor>> frozen_plus_jacobians_;
 };
 
-}  // namespace perch::backend
+}  // namespace perch::factors

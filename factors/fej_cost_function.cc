@@ -1,4 +1,4 @@
-#include "backend/fej_cost_function.h"
+#include "factors/fej_cost_function.h"
 
 #include <glog/logging.h>
 
@@ -8,7 +8,7 @@
 
 #include "factors/pose_manifold.h"
 
-namespace perch::backend {
+namespace perch::factors {
 namespace {
 
 // Manifolds up to the pose block's size are handled without heap allocations (Evaluate
@@ -47,7 +47,7 @@ FejCostFunction::FejCostFunction(const ceres::CostFunction* inner,
   for (const ceres::Manifold* manifold : manifolds_) {
     CHECK(manifold == nullptr ||
           (manifold->AmbientSize() <= kMaxAmbient && manifold->TangentSize() <= kMaxTangent));
-    is_pose_.push_back(dynamic_cast<const factors::PoseManifold*>(manifold) != nullptr);
+    is_pose_.push_back(dynamic_cast<const PoseManifold*>(manifold) != nullptr);
   }
   // The frozen values never change: their PlusJacobians are computed once.
   frozen_plus_jacobians_.resize(frozen_values_.size());
@@ -114,4 +114,4 @@ bool FejCostFunction::Evaluate(double const* const* parameters, double* residual
   return true;
 }
 
-}  // namespace perch::backend
+}  // namespace perch::factors
