@@ -62,7 +62,7 @@ Pipeline::Pipeline(const PipelineConfig& config, const core::StereoRigCalibratio
                    std::vector<core::ImuSample> imu)
     : config_(config),
       rig_(rig),
-      imu_(std::move(imu)),
+      imu_(std::move(imu), rig.imu),
       rectifier_(std::make_unique<core::StereoRectifier>(rig)),
       T_body_cam_(rectifier_->rectified_left().T_body_cam),
       frontend_(config.frontend, rig) {
@@ -75,11 +75,11 @@ Pipeline::Pipeline(const PipelineConfig& config, const core::StereoRigCalibratio
   if (config_.icp.enabled) {
     icp_ = std::make_unique<frontend::IcpFrontend>(config_.icp, T_body_cam_);
   }
-  if (config_.uses_imu() && imu_.size() < 2) {
+  if (config_.uses_imu() && imu_.samples().size() < 2) {
     throw core::DegenerateInputError(
         "the pipeline uses the IMU (backend.factors.imu.enabled or run.gyro_rotation_prior) "
         "but the flight has " +
-        std::to_string(imu_.size()) + " IMU samples");
+        std::to_string(imu_.samples().size()) + " IMU samples");
   }
   const bool inertial = config_.backend.factors.imu.enabled;
   window_ = std::make_unique<backend::SlidingWindowSmoother>(
@@ -87,7 +87,7 @@ Pipeline::Pipeline(const PipelineConfig& config, const core::StereoRigCalibratio
       RectifiedRig(rig, *rectifier_));
   initialization_.done = !inertial;
   if (config_.backend.factors.time_offset.enabled) {
-    time_offset_ns_ = core::SecondsToNs(config_.backend.factors.time_offset.initial_s);
+    imu_.SetTimeOffset(core::SecondsToNs(config_.backend.factors.time_offset.initial_s));
   }
 }
 
@@ -105,7 +105,7 @@ void Pipeline::TryInitialize(bool keyframe) {
   }
   backend::InertialStart start;
   try {
-    start = backend::InitializeInertial(keyframes, frames, imu_, rig_.imu,
+    start = backend::InitializeInertial(keyframes, frames, imu_.samples(), imu_.calibration(),
                                         config_.backend.initialization,
                                         config_.backend.factors.imu.preintegration);
   } catch (const core::DegenerateInputError& e) {
@@ -204,39 +204,17 @@ void Pipeline::StartInertial(const backend::InertialStart& start) {
       core::AngleBetween(start.q_world_visual, Eigen::Quaterniond::Identity()) * 180.0 / M_PI;
 }
 
-core::ImuSegment Pipeline::CutCameraInterval(int64_t t0_ns, int64_t t1_ns) const {
-  return core::CutImuSegment(imu_, t0_ns - time_offset_ns_, t1_ns - time_offset_ns_);
-}
-
 std::optional<factors::ImuPreintegration> Pipeline::Preintegrate(
     int64_t t0_ns, int64_t t1_ns, const backend::KeyframeState& state) const {
-  try {
-    return factors::ImuPreintegration(CutCameraInterval(t0_ns, t1_ns), rig_.imu,
+  std::optional<core::ImuSegment> segment = imu_.CutCameraInterval(t0_ns, t1_ns);
+  if (!segment) return std::nullopt;
+  try {  // the segment may still be unusable (non-finite samples)
+    return factors::ImuPreintegration(std::move(*segment), imu_.calibration(),
                                       config_.backend.factors.imu.preintegration,
                                       state.gyro_bias_vector(), state.accel_bias_vector());
   } catch (const core::DegenerateInputError&) {
     return std::nullopt;
   }
-}
-
-std::optional<Eigen::Quaterniond> Pipeline::GyroRotation(int64_t t0_ns, int64_t t1_ns) {
-  core::ImuSegment segment;
-  try {
-    segment = CutCameraInterval(t0_ns, t1_ns);
-  } catch (const core::DegenerateInputError&) {
-    return std::nullopt;
-  }
-  const Eigen::Vector3d gyro_bias =
-      newest_state_ ? newest_state_->gyro_bias_vector() : Eigen::Vector3d::Zero();
-  Eigen::Quaterniond q_imu = Eigen::Quaterniond::Identity();
-  for (size_t i = 1; i < segment.samples.size(); ++i) {
-    const core::ImuSample& a = segment.samples[i - 1];
-    const core::ImuSample& b = segment.samples[i];
-    const Eigen::Vector3d omega = 0.5 * (a.gyro + b.gyro) - gyro_bias;
-    q_imu = q_imu * core::ExpSO3(Eigen::Vector3d(omega * core::NsToSeconds(b.t_ns - a.t_ns)));
-  }
-  const Eigen::Quaterniond q_body_imu = rig_.imu.T_body_imu.quaternion();
-  return (q_body_imu * q_imu * q_body_imu.conjugate()).normalized();
 }
 
 void Pipeline::ProcessFrame(int64_t t_ns, const frontend::StereoImages& images) {
@@ -257,7 +235,9 @@ void Pipeline::ProcessFrame(int64_t t_ns, const frontend::StereoImages& images) 
   input.t_ns = t_ns;
   input.stereo = &rectified;
   if (config_.run.gyro_rotation_prior && last_frame_t_ns_) {
-    input.gyro_rotation_prior = GyroRotation(*last_frame_t_ns_, t_ns);
+    input.gyro_rotation_prior = imu_.GyroRotation(
+        *last_frame_t_ns_, t_ns,
+        newest_state_ ? newest_state_->gyro_bias_vector() : Eigen::Vector3d::Zero());
     if (!input.gyro_rotation_prior) ++counters_.frames_without_gyro_prior;
   }
   const Clock::time_point start = Clock::now();
@@ -317,10 +297,10 @@ void Pipeline::AddKeyframe(const frontend::FrameResult& result,
   }
   input.T_world_body_guess = correction * result.T_world_body;
   if (config_.backend.factors.imu.enabled && last_keyframe_t_ns_) {
-    try {
-      input.imu = CutCameraInterval(*last_keyframe_t_ns_, result.t_ns);
-      input.imu_time_offset_ns = time_offset_ns_;
-    } catch (const core::DegenerateInputError&) {
+    input.imu = imu_.CutCameraInterval(*last_keyframe_t_ns_, result.t_ns);
+    if (input.imu) {
+      input.imu_time_offset_ns = imu_.time_offset_ns();
+    } else {
       ++counters_.keyframes_without_imu_segment;
     }
   }
@@ -419,7 +399,7 @@ void Pipeline::ApplyKeyframeJob(KeyframeJob job) {
   }
   if (job.newest) newest_state_ = job.newest;
   if (config_.backend.factors.time_offset.enabled && initialization_.done) {
-    time_offset_ns_ = core::SecondsToNs(job.time_offset_s);
+    imu_.SetTimeOffset(core::SecondsToNs(job.time_offset_s));
   }
   if (!job.report.accepted) {
     counters_.backend_rejections.push_back(std::to_string(job.input.t_ns) + ": " +
@@ -516,7 +496,7 @@ void Pipeline::Finish() {
         k, config_.backend.window.covariance ? window_->StateCovariance(k.t_ns) : std::nullopt);
   }
   if (config_.backend.factors.time_offset.enabled && initialization_.done) {
-    time_offset_ns_ = core::SecondsToNs(window_->time_offset_s());
+    imu_.SetTimeOffset(core::SecondsToNs(window_->time_offset_s()));
   }
   if (config_.run.level_past_keyframes && initialization_.done) LevelPastKeyframes();
   if (config_.backend.batch.enabled) RunBatch();
@@ -524,10 +504,10 @@ void Pipeline::Finish() {
   // Outputs in the IMU's clock (the header comment).
   keyframes_.clear();
   for (const auto& [t_ns, state] : estimates_) {
-    keyframes_.push_back({t_ns - time_offset_ns_, state.T_world_body()});
+    keyframes_.push_back({t_ns - imu_.time_offset_ns(), state.T_world_body()});
   }
   for (core::Trajectory* trajectory : {&frames_, &dead_reckoned_frames_}) {
-    for (core::StampedPose& pose : *trajectory) pose.t_ns -= time_offset_ns_;
+    for (core::StampedPose& pose : *trajectory) pose.t_ns -= imu_.time_offset_ns();
   }
   if (config_.run.build_map) {
     std::map<int64_t, core::SE3d> T_world_cam;
@@ -550,7 +530,7 @@ void Pipeline::RunBatch() {
   timings_.Add("batch smoothing", MsSince(start));
   if (!batch_report_->ok) return;  // keep the window's estimates
   if (config_.backend.factors.time_offset.enabled) {
-    time_offset_ns_ = core::SecondsToNs(batch.time_offset_s());
+    imu_.SetTimeOffset(core::SecondsToNs(batch.time_offset_s()));
   }
 
   // Move each frame by the correction of the keyframe before it.

@@ -16,6 +16,9 @@
 // the initialization's states, and every pose delivered so far (frames, finished
 // keyframes, the frontend's map) is moved into the world frame.
 //
+// IMU: frontend/imu/imu_frontend.h cuts the keyframes' IMU segments and gives the visual
+// frontend its gyro rotation prior (with the window's newest gyro bias).
+//
 // Time offset (backend.factors.time_offset): IMU segments are cut at the keyframe stamps
 // minus the newest estimate of td, and every output is stamped in the IMU's clock, the
 // camera stamp minus the final estimate (the batch's, with batch smoothing).
@@ -60,10 +63,10 @@
 #include "backend/initialization.h"
 #include "backend/sliding_window_smoother.h"
 #include "core/calibration.h"
-#include "core/imu_segment.h"
 #include "core/sensor_types.h"
 #include "core/trajectory.h"
 #include "factors/imu_preintegration.h"
+#include "frontend/imu/imu_frontend.h"
 #include "frontend/visual/stereo_images.h"
 #include "frontend/visual/visual_frontend.h"
 #include "mapping/point_cloud.h"
@@ -176,7 +179,7 @@ class Pipeline {
   const PipelineCounters& counters() const { return counters_; }
   // The final camera-IMU time offset estimate [ns] the outputs are shifted by (0 without
   // backend.factors.time_offset); valid after Finish().
-  int64_t time_offset_ns() const { return time_offset_ns_; }
+  int64_t time_offset_ns() const { return imu_.time_offset_ns(); }
   const backend::HealthCounters& window_health() const { return window_->counters(); }
   // The visual-only window's counters before the visual-inertial start (IMU pipelines).
   const std::optional<backend::HealthCounters>& visual_start_health() const {
@@ -200,15 +203,10 @@ class Pipeline {
   // the static test runs, and a failure is not counted).
   void TryInitialize(bool keyframe);
   void StartInertial(const backend::InertialStart& start);
-  // The IMU samples between two camera stamps, in the IMU's clock (minus the time offset).
-  // Throws core::DegenerateInputError when the IMU does not cover them.
-  core::ImuSegment CutCameraInterval(int64_t t0_ns, int64_t t1_ns) const;
-  // That interval preintegrated around `state`'s biases; nullopt when the IMU does not
-  // cover it.
+  // The IMU between two camera stamps preintegrated around `state`'s biases; nullopt when
+  // the IMU does not cover it.
   std::optional<factors::ImuPreintegration> Preintegrate(int64_t t0_ns, int64_t t1_ns,
                                                          const backend::KeyframeState& state) const;
-  // Between two camera stamps.
-  std::optional<Eigen::Quaterniond> GyroRotation(int64_t t0_ns, int64_t t1_ns);
   void AddKeyframe(const frontend::FrameResult& result, const frontend::StereoImages& rectified);
 
   // What a keyframe's job produced, for the main thread to apply.
@@ -249,7 +247,9 @@ class Pipeline {
 
   PipelineConfig config_;
   core::StereoRigCalibration rig_;
-  std::vector<core::ImuSample> imu_;
+  // The flight's IMU and the newest estimate of the camera-IMU time offset (cuts the IMU
+  // segments); after Finish() the final one.
+  frontend::ImuFrontend imu_;
   std::unique_ptr<core::StereoRectifier> rectifier_;
   core::SE3d T_body_cam_;  // rectified left camera
   frontend::VisualFrontend frontend_;
@@ -268,9 +268,6 @@ class Pipeline {
   // The newest window estimate, for the rotation prior's gyro bias and dead reckoning (read
   // without the job).
   std::optional<backend::KeyframeState> newest_state_;
-  // The newest estimate of the camera-IMU time offset (cuts the IMU segments); after
-  // Finish() the final one.
-  int64_t time_offset_ns_ = 0;
 
   std::optional<int64_t> last_frame_t_ns_;
   std::optional<int64_t> last_keyframe_t_ns_;            // last keyframe the window accepted
