@@ -24,23 +24,22 @@ enum class SolverType {
 struct SolverConfig {
   // window_schur (backend/window_solver.h, perch's Levenberg-Marquardt with the landmarks
   // eliminated and a dense reduced system) suits the window: the marginalization prior
-  // couples all its keyframes, so the reduced system is dense anyway, and it is 1.4x
-  // faster than Ceres' dense_schur on it (tools/bench/backend_bench.cc). The others are
+  // couples all its keyframes, so the reduced system is dense anyway, and it is faster
+  // than Ceres' dense_schur on it (docs/backend.md: measurements). The others are
   // Ceres' solvers; sparse_schur or sparse_normal_cholesky (SuiteSparse) suit the batch,
   // whose keyframes form a long band. window_schur ignores num_threads (one thread).
   SolverType type = SolverType::kWindowSchur;
   int max_iterations = 8;
   int num_threads = 1;
-  // Relative cost change that ends a solve. For the window 1e-4: against 1e-5 it saved a
-  // third of the update time on the default survey (4 instead of 5 iterations) and the
-  // keyframe ATE moved from 2.10 to 2.00 cm (vio) and 1.76 to 1.73 cm (vo).
+  // Relative cost change that ends a solve. For the window 1e-4: fewer iterations than
+  // 1e-5 at no loss of accuracy (docs/backend.md: solver tolerances).
   double function_tolerance = 1e-4;
   // Levenberg-Marquardt's first trust-region radius (the regularizer is diag(J^T J) /
   // radius). Ceres' default 1e4 damps each state by 1e-4 of its own curvature, which
   // freezes the directions along which stiff links between keyframes (biases of a good IMU,
   // whose random walk allows little change, and its preintegrated deltas) move together:
   // their diagonal is huge, their curvature along the common motion small. With 8
-  // iterations the window then never converged on a good IMU (docs/vio.md has the numbers).
+  // iterations the window then never converged on a good IMU (docs/vio.md: measurements).
   // 1e12 starts close to Gauss-Newton; a step that fails still shrinks the radius.
   double initial_trust_region_radius = 1e12;
   // One thread regardless of num_threads, so equal inputs give bit-identical estimates.
@@ -204,10 +203,8 @@ struct WindowConfig {
 struct BatchConfig {
   bool enabled = false;  // run the batch smoother after the window (tools/ reads this)
   // Past a relative cost change of 1e-4 a flight-long problem only creeps along its weakly
-  // observable directions (global yaw, slow bias drift), well inside their uncertainty:
-  // against 1e-5, the survey's vio_batch ATE went from 1.99 to 1.97 cm in 9 instead of 11
-  // iterations (2.8 s instead of 4.0 s), backend_bench's 2,501-keyframe flight from 11.5
-  // to 8.1 mm in 5 instead of 9 iterations.
+  // observable directions (global yaw, slow bias drift), well inside their uncertainty
+  // (docs/backend.md: solver tolerances).
   SolverConfig solver{SolverType::kSparseSchur, 30, 1, 1e-4, true};
 
   template <class V>
@@ -269,9 +266,8 @@ struct AlignmentConfig {
   double max_gravity_error_m_s2 = 1.0;
   // Gauss-Newton iterations of the inertial-only MAP refinement (gravity direction,
   // velocities, both biases, scale) after the linear solution; 0 keeps the linear solution
-  // and an accel bias of 0. The problem is nearly linear from there: on EuRoC V1_01's 2 s
-  // windows (tests/backend/initialization_data_test.cc) a second iteration changes the
-  // errors by under 0.01 deg, a third by nothing printed.
+  // and an accel bias of 0. The problem is nearly linear from there, so a few iterations
+  // suffice (docs/vio.md: start anywhere).
   int refinement_iterations = 3;
   // Zero-mean Gaussian priors on the biases in the refinement. The accel bias prior is the
   // window's first-keyframe prior (factors.priors.accel_bias_sigma_m_s2), so the start claims
@@ -283,14 +279,10 @@ struct AlignmentConfig {
   double accel_bias_prior_sigma_m_s2 = 0.2;
   double gyro_bias_prior_sigma_rad_s = 0.1;
   // Multiplies the preintegrated deltas' sigmas in the refinement, whose poses are held at
-  // the visual ones as if exact. On EuRoC V1_01 the 0.25 s deltas between ground-truth
-  // states differ from the IMU's by 4x (rotation) to 7.5x (velocity) the datasheet sigmas
-  // (vibration, ground-truth errors; tests/factors/imu_preintegration_data_test.cc finds 7x
-  // over 0.5 s). Weighted by the datasheet, the refinement trusts the deltas 50x too much
-  // against the accel bias prior and, in windows with little rotation, explains those
-  // errors with a bias: up to 1.6 m/s^2 and 9 deg of tilt on 2 s windows, against 0.33 m/s^2
-  // and 2.0 deg at 10 (median 1.02 against 0.71 deg; 7: 0.77, 14: 0.75, 20: 0.81). The
-  // margin above the measured 7x is for a frontend's pose errors, not in the weights either.
+  // the visual ones as if exact. Real deltas differ from the ground truth by several
+  // datasheet sigmas (vibration, ground-truth errors); weighted by the datasheet, the
+  // refinement would explain those errors with an accel bias and a tilt. The margin above
+  // the measured ratio is for a frontend's pose errors (docs/vio.md: start anywhere).
   double imu_sigma_scale = 10.0;
 
   template <class V>

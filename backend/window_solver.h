@@ -7,7 +7,7 @@
 // Why not ceres::Solve. A window's reprojection blocks mix 4 rows (stereo) and 2 rows
 // (mono), and Ceres 2.1 compiles no <4,3,6> Schur eliminator, so its DENSE_SCHUR runs the
 // dynamic-size eliminator, plus per-residual bookkeeping (array validity checks, program
-// evaluation) that was a third of a window update (tools/bench/backend_bench.cc). Here each
+// evaluation) that cost much of a window update (docs/backend.md: measurements). Here each
 // residual block is evaluated once per linearization into one tangent Jacobian, and the
 // Schur complement uses fixed 6x3 couplings.
 //

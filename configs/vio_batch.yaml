@@ -56,7 +56,7 @@ backend:
     type: window_schur
     max_iterations: 8
     num_threads: 1
-    function_tolerance: 1.0e-4  # about 4 of 8 iterations (backend/backend_config.h: why)
+    function_tolerance: 1.0e-4  # about 4 of 8 iterations (docs/backend.md: solver tolerances)
     deterministic: true
   batch:
     enabled: true
@@ -64,7 +64,7 @@ backend:
       type: sparse_schur
       max_iterations: 30
       num_threads: 1
-      function_tolerance: 1.0e-4  # backend/backend_config.h: why
+      function_tolerance: 1.0e-4  # docs/backend.md: solver tolerances
       deterministic: true
   health:
     max_gyro_bias_rad_s: 0.5

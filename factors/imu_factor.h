@@ -131,11 +131,10 @@ class ImuFactor {
 };
 
 // ImuFactor's residual with analytic Jacobians: the same values as autodiff of
-// ImuFactor::operator() in the solver tangent, at a tenth of its cost (Jet<32> evaluation
-// was a quarter of a window linearization). The derivation is in imu_factor.cc. As for
-// ReprojectionCostFunction (factors/reprojection_factor.h), a pose block's ambient
-// Jacobian is returned as J_tangent P^T (P the manifold's PlusJacobian, orthonormal
-// columns), so J P = J_tangent.
+// ImuFactor::operator() in the solver tangent, at a fraction of its cost (docs/backend.md:
+// measurements). The derivation is in imu_factor.cc. As for ReprojectionCostFunction
+// (factors/reprojection_factor.h), a pose block's ambient Jacobian is returned as
+// J_tangent P^T (P the manifold's PlusJacobian, orthonormal columns), so J P = J_tangent.
 class ImuCostFunction final
     : public ceres::SizedCostFunction<ImuFactor::kResidualSize, 7, 3, 3, 3, 7, 3, 3, 3> {
  public:

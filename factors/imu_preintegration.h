@@ -28,8 +28,8 @@
 // of order h^2 |f| sigma_gd, is left out), and the random walk sigma_w^2 h to beta.
 // Forster's factor instead treats the bias as constant within the segment and adds the
 // random walk to the bias residual alone: when the white noise is small against the random
-// walk (a good IMU), the deltas then claim a precision the drifting bias does not allow,
-// 400 sigma at 1e-6 m/s^2/sqrt(Hz) white noise with EuRoC's random walk (docs/vio.md).
+// walk (a good IMU), the deltas then claim a precision the drifting bias does not allow
+// (docs/vio.md, section 2: measurements).
 //
 // Bias correction (Forster eq. 44): to first order around the linearization point b_lin,
 //   dR(b_g) = dR Exp(d_rot_d_bg (b_g - b_g_lin)),

@@ -2,8 +2,8 @@
 // Reprojection of a world landmark into the calibrated cameras of one keyframe, in two
 // forms with the same residual: ReprojectionFactor (autodiff, the reference) and
 // ReprojectionCostFunction (analytic Jacobians and its own first-estimate copies, what the
-// backend uses: reprojection factors are most of a window's residual blocks, and their
-// Jet<10> evaluation was most of a window update's time; tools/bench/backend_bench.cc).
+// backend uses: reprojection factors are most of a window's residual blocks, and autodiff
+// was most of a window update's time; docs/backend.md: measurements).
 // Both take the cameras as ReprojectionCamera.
 //
 // Parameter blocks: [pose_world_body (7, see factors/pose_manifold.h), p_world (3)].

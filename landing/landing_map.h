@@ -12,13 +12,10 @@
 //  - step_m: largest height difference between two 4-neighbour cells (one cell apart)
 //    that are both observed and both in the disk, less step_noise_sigmas standard errors
 //    of that difference (each cell's standard error of the mean is sqrt(variance /
-//    count); a one-point cell has none). Map noise alone makes steps: with 10 cm cells of
-//    about 1.5 cm noise, about 90 neighbour pairs per footprint and a 5 cm threshold, the
-//    largest raw difference often exceeds it on flat ground. On the default survey
-//    with 13x13 stereo windows (true poses, recall over the map's bounding box)
-//    precision / recall were 0.982 / 0.51 at 0 sigmas, 0.981 / 0.57 at 0.25, 0.977 /
-//    0.67 at 1 and 0.973 / 0.70 at 2; the safe cells that appear first are plants (6 cm
-//    bumps no stereo window resolves from 5 m), so the default keeps precision at 0.98;
+//    count); a one-point cell has none). Map noise alone makes steps: with many neighbour
+//    pairs per footprint the largest raw difference often exceeds the threshold on flat
+//    ground; a larger step_noise_sigmas gains recall but admits plants the stereo cannot
+//    resolve, so the default keeps precision (docs/mapping.md: noise steps);
 //  - coverage: fraction of the disk's cells that are observed (cells beyond the grid
 //    count as unobserved).
 // A cell counts as observed with at least min_cell_points points and at most

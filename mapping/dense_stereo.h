@@ -17,9 +17,8 @@
 //
 // Sub-pixel refinement (refine_half_px = h > 0): OpenCV's matchers take the sub-pixel
 // disparity from a parabola through the block costs, which pulls it towards preferred
-// fractions ("pixel locking"; on rendered ground 5 m below, BM's fractional parts cluster
-// at 0.1-0.3 px, up to 2.7x their uniform share, while 0.5-0.8 get a quarter of it). Each
-// point's disparity is then re-estimated by Gauss-Newton on the zero-mean SSD between the
+// fractions ("pixel locking"; docs/mapping.md: sub-pixel refinement). Each point's
+// disparity is then re-estimated by Gauss-Newton on the zero-mean SSD between the
 // (2h + 1)^2 window of the left image and the right image shifted by d (linear
 // interpolation along the row), two steps from the matcher's value; points whose fit has
 // no gradient or moves more than one pixel are dropped. The disparity image keeps the
@@ -35,8 +34,8 @@
 // flat, and the landing evaluation can count it against its cells. The gate needs a
 // floor: it applies only when the median is within k of the first quartile, i.e. when
 // most windows fit as flat ground does (a nadir view of ground). On views where residuals
-// spread widely (EuRoC's forward-looking room: the median is 1.6 times the first
-// quartile, the 90th percentile 27 times) it drops nothing, and num_points_gated is -1.
+// spread widely (e.g. EuRoC's forward-looking room; docs/mapping.md: residual gate) it
+// drops nothing, and num_points_gated is -1.
 //
 // Intensities: each point's gray level is the left image, blurred by a Gaussian of
 // intensity_blur_px (at the resolution the point comes from; 0 = none), at its pixel. The

@@ -10,25 +10,21 @@
 
 namespace perch::mapping {
 
-// Pipelines look down at textured ground from a few metres. There block matching
-// measured 0.11 px RMS disparity error against 0.24 px for SGBM (simulated flight at 4 m,
-// half resolution, 9x9 vs 5x5 blocks; SGBM's smoothness terms spread and lock its
-// sub-pixel errors), so the fused ground is 3 cm RMS instead of 11 cm. Its parabola
-// sub-pixel fit still locks disparities to preferred fractions, so the points are
-// re-fitted at full resolution on 21x21 windows, and the residual gate drops ground
-// whose windows misfit (plants, which the windows would smooth flat; landing counts them
-// against their cells, landing.max_rejected_fraction). On the default survey that gives
-// landing precision 0.988 and recall 0.910 (true poses; 13x13 windows without the gate:
-// 0.986 / 0.719) for about 9 ms per keyframe (docs/mapping.md). SGBM
-// stays the default of DenseStereoConfig: it wins on general scenes with large
-// disparity ranges (Middlebury).
+// Pipelines look down at textured ground from a few metres. There block matching is
+// about twice as accurate as SGBM, whose smoothness terms spread and lock its sub-pixel
+// errors. Its parabola sub-pixel fit still locks disparities to preferred fractions, so
+// the points are re-fitted at full resolution on 21x21 windows, and the residual gate
+// drops ground whose windows misfit (plants, which the windows would smooth flat; landing
+// counts them against their cells, landing.max_rejected_fraction). SGBM stays the default
+// of DenseStereoConfig: it wins on general scenes with large disparity ranges
+// (Middlebury). docs/mapping.md: dense stereo measurements.
 inline DenseStereoConfig GroundStereoDefaults() {
   DenseStereoConfig config;
   config.method = StereoMethod::kBlockMatching;
   config.block_size = 9;
   config.pixel_stride = 3;     // every 6th input pixel each way: the refinement windows overlap
-  config.refine_half_px = 10;  // 21x21: 0.036 px RMS per point against 0.075 for 13x13
-  config.max_residual_ratio = 1.6;  // without it the 21x21 windows' precision is 0.966
+  config.refine_half_px = 10;  // 21x21: larger windows fit more precisely
+  config.max_residual_ratio = 1.6;  // catches the plants the 21x21 windows smooth flat
   config.residual_half_window = 6;  // 13x13 samples: about 85 cm from 5 m
   return config;
 }

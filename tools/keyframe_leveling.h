@@ -4,12 +4,12 @@
 // (accelerometer bias and tilt separate only when the heading changes) is applied back to
 // it, as a smoother would. The window's only absolute position is the first
 // visual-inertial keyframe's prior, carried on by the marginalization priors, so when a
-// turn reveals the tilt the window's world turns about that keyframe (docs/vio.md: a
-// straight first leg climbing along a 0.23 deg tilt dropped by 58 mm 20 m away). Each
-// keyframe that left the window turns the same way: by the tilt change of its anchor (the
-// oldest keyframe left after it) since it left, about that pivot, composed with the
-// anchor's own leveling. Heading and position changes are not propagated: they come from
-// loop closures, which a rigid move of the past would get wrong.
+// turn reveals the tilt the window's world turns about that keyframe (docs/vio.md,
+// section 4a: measurements). Each keyframe that left the window turns the same way: by
+// the tilt change of its anchor (the oldest keyframe left after it) since it left, about
+// that pivot, composed with the anchor's own leveling. Heading and position changes are
+// not propagated: they come from loop closures, which a rigid move of the past would get
+// wrong.
 
 #include <cstdint>
 #include <map>

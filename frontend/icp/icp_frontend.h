@@ -34,12 +34,11 @@
 //
 // The sequential alignments leave the texture out unless sequential_photometric is set:
 // the visual frontend already tracks the same texture between consecutive keyframes, and
-// on the 5-minute simulated flight adding it there raised the ATE (3.37 against 3.19 cm
-// without loops, 1.81 against 1.76 cm with them). Loop closures need it: without texture
-// they tie only height and attitude to the older estimate, and the ATE rose to 5.1 cm.
+// adding it there made the estimate worse. Loop closures need it: without texture they
+// tie only height and attitude to the older estimate (docs/mapping.md: In `perch run`).
 //
-// Memory: the archive holds every keyframe's cloud at registration.voxel_size_m (on the
-// 5-minute simulated flight about 1,900 clouds of 2,000 points: 60 MB).
+// Memory: the archive holds every keyframe's cloud at registration.voxel_size_m, so it
+// grows linearly with the flight (docs/mapping.md: In `perch run`).
 
 #include <cstdint>
 #include <deque>
