@@ -1,7 +1,6 @@
 #include "tools/pipeline.h"
 
 #include <algorithm>
-#include <future>
 #include <optional>
 #include <string>
 #include <utility>
@@ -71,7 +70,8 @@ Pipeline::Pipeline(const PipelineConfig& config, const core::StereoRigCalibratio
       rectifier_(std::make_unique<core::StereoRectifier>(rig)),
       T_body_cam_(rectifier_->rectified_left().T_body_cam),
       tracker_(std::move(parts.tracker)),
-      producers_(std::move(parts.producers)) {
+      producers_(std::move(parts.producers)),
+      jobs_(config.run.backend_lag_frames) {
   if (!tracker_) throw core::InputError("the pipeline has no tracker");
   bool dense_cloud = config_.run.build_map;
   for (const auto& producer : producers_) {
@@ -105,7 +105,7 @@ Pipeline::~Pipeline() = default;
 core::StereoRigCalibration Pipeline::backend_rig() const { return RectifiedRig(rig_, *rectifier_); }
 
 void Pipeline::TryInitialize(bool keyframe) {
-  if (initialization_.done || window_->empty() || pending_job_.valid()) return;
+  if (initialization_.done || window_->empty() || jobs_.pending()) return;
   std::vector<backend::AlignmentFrame> keyframes;
   for (const backend::KeyframeState& k : window_->WindowKeyframes()) {
     keyframes.push_back({k.t_ns, k.T_world_body()});
@@ -228,19 +228,31 @@ std::optional<factors::ImuPreintegration> Pipeline::Preintegrate(
 }
 
 void Pipeline::ProcessFrame(int64_t t_ns, const frontend::StereoImages& images) {
+  const frontend::StereoImages rectified = Rectify(images);
+  if (jobs_.Tick()) JoinKeyframeJob();
+  double tracker_ms = 0.0;
+  const frontend::FrameResult result = Track(t_ns, rectified, &tracker_ms);
+  RecordFrame(result, tracker_ms);
+  if (result.is_keyframe && result.observations) AddKeyframe(result, rectified);
+  TryInitialize(false);
+}
+
+frontend::StereoImages Pipeline::Rectify(const frontend::StereoImages& images) {
   frontend::StereoImages rectified;
   rectified.rectified = true;
-  const Clock::time_point rectify_start = Clock::now();
   if (images.rectified) {
     rectified.left = images.left;
     rectified.right = images.right;
-  } else {
-    rectifier_->Rectify(images.left, images.right, &rectified.left, &rectified.right);
-    timings_.Add("rectification", MsSince(rectify_start));
+    return rectified;
   }
-  if (pending_job_.valid() && frames_since_job_++ == config_.run.backend_lag_frames) {
-    JoinKeyframeJob();
-  }
+  const Clock::time_point start = Clock::now();
+  rectifier_->Rectify(images.left, images.right, &rectified.left, &rectified.right);
+  timings_.Add("rectification", MsSince(start));
+  return rectified;
+}
+
+frontend::FrameResult Pipeline::Track(int64_t t_ns, const frontend::StereoImages& rectified,
+                                      double* tracker_ms) {
   frontend::FrameInput input;
   input.t_ns = t_ns;
   input.stereo = &rectified;
@@ -251,33 +263,34 @@ void Pipeline::ProcessFrame(int64_t t_ns, const frontend::StereoImages& images) 
     if (!input.gyro_rotation_prior) ++counters_.frames_without_gyro_prior;
   }
   const Clock::time_point start = Clock::now();
-  const frontend::FrameResult result = tracker_->ProcessFrame(input);
-  const double frontend_ms = MsSince(start);
-  timings_.Add("frontend", frontend_ms);
+  frontend::FrameResult result = tracker_->ProcessFrame(input);
+  *tracker_ms = MsSince(start);
+  timings_.Add("frontend", *tracker_ms);
   for (const frontend::StageTime& stage : result.timings) {
     timings_.Add("frontend: " + stage.stage, stage.ms);
   }
+  last_frame_t_ns_ = t_ns;
+  return result;
+}
 
+void Pipeline::RecordFrame(const frontend::FrameResult& result, double tracker_ms) {
   ++counters_.frames;
   ++counters_.tracking_status[frontend::TrackingStatusName(result.status)];
-  last_frame_t_ns_ = t_ns;
   std::string pose_source = "visual";
   if (result.status == frontend::TrackingStatus::kLost ||
       result.status == frontend::TrackingStatus::kReinitialized) {
     ++counters_.frames_without_visual_pose;
     pose_source = "none";
-    if (const std::optional<core::SE3d> pose = DeadReckon(t_ns)) {
+    if (const std::optional<core::SE3d> pose = DeadReckon(result.t_ns)) {
       ++counters_.frames_dead_reckoned;
-      dead_reckoned_frames_.push_back({t_ns, *pose});
+      dead_reckoned_frames_.push_back({result.t_ns, *pose});
       pose_source = "imu";
     }
   } else {
-    frames_.push_back({t_ns, result.T_world_body});
+    frames_.push_back({result.t_ns, result.T_world_body});
   }
-  frame_log_.push_back({t_ns, frontend::TrackingStatusName(result.status), pose_source,
-                        result.keyframe_reason, result.counters, frontend_ms});
-  if (result.is_keyframe && result.observations) AddKeyframe(result, rectified);
-  TryInitialize(false);
+  frame_log_.push_back({result.t_ns, frontend::TrackingStatusName(result.status), pose_source,
+                        result.keyframe_reason, result.counters, tracker_ms});
 }
 
 void Pipeline::AddKeyframe(const frontend::FrameResult& result,
@@ -310,20 +323,15 @@ void Pipeline::AddKeyframe(const frontend::FrameResult& result,
       ++counters_.keyframes_without_imu_segment;
     }
   }
-  if (config_.run.backend_lag_frames == 0) {
-    ApplyKeyframeJob(RunKeyframeJob(std::move(input), rectified));
-    return;
-  }
-  // The job owns its images: the caller may reuse the buffers of pre-rectified input.
+  // A lagged job owns its images: the caller may reuse the buffers of pre-rectified input.
   frontend::StereoImages own;
   own.rectified = true;
-  own.left = rectified.left.clone();
-  own.right = rectified.right.clone();
-  frames_since_job_ = 0;
-  pending_job_ = std::async(std::launch::async,
-                            [this, input = std::move(input), own = std::move(own)]() mutable {
-                              return RunKeyframeJob(std::move(input), std::move(own));
-                            });
+  own.left = jobs_.lagged() ? rectified.left.clone() : rectified.left;
+  own.right = jobs_.lagged() ? rectified.right.clone() : rectified.right;
+  jobs_.Start([this, input = std::move(input), own = std::move(own)]() mutable {
+    return RunKeyframeJob(std::move(input), std::move(own));
+  });
+  if (!jobs_.lagged()) JoinKeyframeJob();
 }
 
 Pipeline::KeyframeJob Pipeline::RunKeyframeJob(backend::KeyframeInput input,
@@ -427,11 +435,11 @@ void Pipeline::ApplyKeyframeJob(KeyframeJob job) {
 }
 
 void Pipeline::JoinKeyframeJob() {
-  if (!pending_job_.valid()) return;
   const Clock::time_point start = Clock::now();
-  KeyframeJob job = pending_job_.get();
-  timings_.Add("wait for keyframe job", MsSince(start));
-  ApplyKeyframeJob(std::move(job));
+  std::optional<KeyframeJob> job = jobs_.Join();
+  if (!job) return;
+  if (jobs_.lagged()) timings_.Add("wait for keyframe job", MsSince(start));
+  ApplyKeyframeJob(std::move(*job));
 }
 
 std::optional<core::SE3d> Pipeline::DeadReckon(int64_t t_ns) const {

@@ -51,11 +51,13 @@
 // is not done, so every output depends on L but not on thread timing. A keyframe that
 // comes while a job is pending gets that job's correction on its pose guess and new
 // landmarks, as the frontend's own copies do. The job alone uses the window, dense stereo
-// and ICP; all bookkeeping happens on the main thread.
+// and the producers; all bookkeeping happens on the main thread (tools/lagged_job.h).
+//
+// A frame's step: Rectify, join a due job, Track, RecordFrame, AddKeyframe (keyframes),
+// TryInitialize.
 
 #include <Eigen/Core>
 #include <cstdint>
-#include <future>
 #include <map>
 #include <memory>
 #include <optional>
@@ -77,6 +79,7 @@
 #include "mapping/point_cloud.h"
 #include "tools/frontend_factory.h"
 #include "tools/keyframe_leveling.h"
+#include "tools/lagged_job.h"
 #include "tools/map_fusion.h"
 #include "tools/pipeline_config.h"
 #include "tools/stage_timings.h"
@@ -218,6 +221,13 @@ class Pipeline {
   // the IMU does not cover it.
   std::optional<factors::ImuPreintegration> Preintegrate(int64_t t0_ns, int64_t t1_ns,
                                                          const backend::KeyframeState& state) const;
+  // The pair rectified (a shallow copy when it already is).
+  frontend::StereoImages Rectify(const frontend::StereoImages& images);
+  // The tracker's result for the frame, with the gyro prior since the last frame.
+  frontend::FrameResult Track(int64_t t_ns, const frontend::StereoImages& rectified,
+                              double* tracker_ms);
+  // Counters, the frame's trajectory entry (or dead reckoning) and its log line.
+  void RecordFrame(const frontend::FrameResult& result, double tracker_ms);
   void AddKeyframe(const frontend::FrameResult& result, const frontend::StereoImages& rectified);
 
   // What a keyframe's job produced, for the main thread to apply.
@@ -273,8 +283,7 @@ class Pipeline {
   InitializationLog initialization_;
   std::optional<backend::HealthCounters> visual_start_health_;
 
-  std::future<KeyframeJob> pending_job_;
-  int frames_since_job_ = 0;  // frames tracked while pending_job_ runs
+  LaggedJob<KeyframeJob> jobs_;  // run.backend_lag_frames
   // The newest window estimate, for the rotation prior's gyro bias and dead reckoning (read
   // without the job).
   std::optional<backend::KeyframeState> newest_state_;
