@@ -7,22 +7,22 @@ namespace perch::backend {
 BatchSmoother::BatchSmoother(const BackendConfig& config, const core::StereoRigCalibration& rig)
     : config_(config), graph_(config, rig) {}
 
-std::string BatchSmoother::AddKeyframe(const KeyframeInput& input,
-                                       const std::optional<KeyframeState>& initial) {
+Rejection BatchSmoother::AddKeyframe(const KeyframeInput& input,
+                                     const std::optional<KeyframeState>& initial) {
   const bool first = graph_.NumKeyframes() == 0;
-  const std::string not_added = graph_.AddKeyframe(input, initial);
-  if (!not_added.empty()) return not_added;
+  Rejection not_added = graph_.AddKeyframe(input, initial);
+  if (not_added) return not_added;
   const PriorFactorConfig& priors = config_.factors.priors;
   if (first && !(priors.enabled && priors.pose)) {
     graph_.graph().SetBlockConstant(graph_.MutableKeyframe(input.t_ns).pose.data(), true);
   }
-  return "";
+  return {};
 }
 
 BatchReport BatchSmoother::Optimize() {
   BatchReport report;
   if (graph_.NumKeyframes() == 0) {
-    report.failure = "no keyframes";
+    report.failure = {RejectionKind::kNoKeyframes, "no keyframes"};
     return report;
   }
   const auto start = std::chrono::steady_clock::now();
@@ -35,7 +35,7 @@ BatchReport BatchSmoother::Optimize() {
   report.initial_cost = summary.initial_cost;
   report.final_cost = summary.final_cost;
   report.solver_summary = summary.report;
-  report.ok = report.failure.empty();
+  report.ok = !report.failure;
   if (!report.ok) graph_.Restore(before);
   return report;
 }

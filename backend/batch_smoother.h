@@ -15,6 +15,7 @@
 #include "backend/backend_config.h"
 #include "backend/keyframe_graph.h"
 #include "backend/keyframe_input.h"
+#include "backend/rejection.h"
 #include "backend/states.h"
 #include "core/calibration.h"
 
@@ -22,8 +23,8 @@ namespace perch::backend {
 
 struct BatchReport {
   bool ok = false;
-  std::string failure;  // why the solution was discarded (states are then unchanged)
-  int iterations = 0;   // solver iterations (successful and unsuccessful steps)
+  Rejection failure;   // why the solution was discarded (states are then unchanged)
+  int iterations = 0;  // solver iterations (successful and unsuccessful steps)
   double initial_cost = 0.0;
   double final_cost = 0.0;
   double solve_time_s = 0.0;
@@ -36,9 +37,9 @@ class BatchSmoother {
   BatchSmoother(const BackendConfig& config, const core::StereoRigCalibration& rig);
 
   // Adds a keyframe with its measurements; `initial` seeds its state (e.g. the window's
-  // estimate; its t_ns is ignored). Returns why it was not added, or an empty string.
-  std::string AddKeyframe(const KeyframeInput& input,
-                          const std::optional<KeyframeState>& initial = std::nullopt);
+  // estimate; its t_ns is ignored). Returns why it was not added, or no rejection.
+  Rejection AddKeyframe(const KeyframeInput& input,
+                        const std::optional<KeyframeState>& initial = std::nullopt);
 
   // Optimizes everything. An unhealthy result (see SlidingWindowSmoother) is discarded.
   BatchReport Optimize();

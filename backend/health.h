@@ -26,6 +26,28 @@ struct HealthCounters {
   int64_t marginalizations = 0;
   int64_t redeclared_landmarks = 0;  // long tracks continued past their anchor's removal
   int64_t marginalization_failed_residuals = 0;  // residuals that did not evaluate, left out
+
+  // Calls visit(name, value) for every counter, for reports: a new counter is listed here
+  // only.
+  template <class Visitor>
+  void Visit(Visitor&& visit) const {
+    visit("keyframes_added", keyframes_added);
+    visit("keyframes_rejected", keyframes_rejected);
+    visit("failed_solves", failed_solves);
+    visit("non_finite_states", non_finite_states);
+    visit("bias_limit_exceeded", bias_limit_exceeded);
+    visit("speed_limit_exceeded", speed_limit_exceeded);
+    visit("rejected_observations", rejected_observations);
+    visit("unknown_landmark_observations", unknown_landmark_observations);
+    visit("rejected_new_landmarks", rejected_new_landmarks);
+    visit("rejected_imu_segments", rejected_imu_segments);
+    visit("rejected_relative_poses", rejected_relative_poses);
+    visit("imu_reintegrations", imu_reintegrations);
+    visit("fixed_from_relative_poses", fixed_from_relative_poses);
+    visit("marginalizations", marginalizations);
+    visit("redeclared_landmarks", redeclared_landmarks);
+    visit("marginalization_failed_residuals", marginalization_failed_residuals);
+  }
 };
 
 }  // namespace perch::backend

@@ -109,11 +109,12 @@ KeyframeGraph::KeyframeGraph(const BackendConfig& config, const core::StereoRigC
   graph_.SetSourceEnabled(FactorSource::kIcp, config_.factors.icp.enabled);
 }
 
-std::string KeyframeGraph::AddKeyframe(const KeyframeInput& input,
-                                       const std::optional<KeyframeState>& initial) {
+Rejection KeyframeGraph::AddKeyframe(const KeyframeInput& input,
+                                     const std::optional<KeyframeState>& initial) {
   if (!keyframes_.empty() && input.t_ns <= Newest().t_ns) {
-    return "keyframe time " + std::to_string(input.t_ns) + " ns is not after the newest (" +
-           std::to_string(Newest().t_ns) + " ns)";
+    return {RejectionKind::kTimeNotIncreasing, "keyframe time " + std::to_string(input.t_ns) +
+                                                   " ns is not after the newest (" +
+                                                   std::to_string(Newest().t_ns) + " ns)"};
   }
   KeyframeRecord* previous = keyframes_.empty() ? nullptr : &keyframes_.rbegin()->second;
   std::unique_ptr<ceres::CostFunction> imu_factor;
@@ -133,7 +134,7 @@ std::string KeyframeGraph::AddKeyframe(const KeyframeInput& input,
   }
   AddRelativePoses(input);
   ++counters_.keyframes_added;
-  return "";
+  return {};
 }
 
 std::unique_ptr<factors::ImuPreintegration> KeyframeGraph::Preintegrate(
@@ -516,7 +517,7 @@ void KeyframeGraph::RemoveNewestKeyframe() {
   keyframes_.erase(newest);
 }
 
-std::string KeyframeGraph::SolveAndCheck(const SolverConfig& solver, SolveSummary* summary) {
+Rejection KeyframeGraph::SolveAndCheck(const SolverConfig& solver, SolveSummary* summary) {
   *summary = solver.type == SolverType::kWindowSchur
                  ? SolveWindow(&graph_.problem(), LandmarkBlocks(),
                                {solver.max_iterations, solver.function_tolerance,
@@ -524,7 +525,7 @@ std::string KeyframeGraph::SolveAndCheck(const SolverConfig& solver, SolveSummar
                  : SolveWithCeres(solver);
   if (!summary->usable) {
     ++counters_.failed_solves;
-    return "solver failed: " + summary->message;
+    return {RejectionKind::kSolverFailed, "solver failed: " + summary->message};
   }
   return CheckStates();
 }
@@ -569,38 +570,41 @@ SolveSummary KeyframeGraph::SolveWithCeres(const SolverConfig& solver) {
   return summary;
 }
 
-std::string KeyframeGraph::CheckStates() {
+Rejection KeyframeGraph::CheckStates() {
   const HealthConfig& health = config_.health;
   for (const auto& [t_ns, keyframe] : keyframes_) {
     const KeyframeState& s = keyframe.state;
     if (!AllFinite(s.pose) || !AllFinite(s.velocity) || !AllFinite(s.gyro_bias) ||
         !AllFinite(s.accel_bias)) {
       ++counters_.non_finite_states;
-      return "non-finite state at keyframe " + std::to_string(t_ns) + " ns";
+      return {RejectionKind::kNonFiniteState,
+              "non-finite state at keyframe " + std::to_string(t_ns) + " ns"};
     }
     const double gyro_bias = s.gyro_bias_vector().norm();
     const double accel_bias = s.accel_bias_vector().norm();
     if (gyro_bias > health.max_gyro_bias_rad_s || accel_bias > health.max_accel_bias_m_s2) {
       ++counters_.bias_limit_exceeded;
-      return "bias beyond limits at keyframe " + std::to_string(t_ns) + " ns: |b_g| " +
-             Format(gyro_bias) + " rad/s (limit " + Format(health.max_gyro_bias_rad_s) +
-             "), |b_a| " + Format(accel_bias) + " m/s^2 (limit " +
-             Format(health.max_accel_bias_m_s2) + ")";
+      return {RejectionKind::kBiasLimit, "bias beyond limits at keyframe " + std::to_string(t_ns) +
+                                             " ns: |b_g| " + Format(gyro_bias) + " rad/s (limit " +
+                                             Format(health.max_gyro_bias_rad_s) + "), |b_a| " +
+                                             Format(accel_bias) + " m/s^2 (limit " +
+                                             Format(health.max_accel_bias_m_s2) + ")"};
     }
     const double speed = s.v_world().norm();
     if (speed > health.max_speed_m_s) {
       ++counters_.speed_limit_exceeded;
-      return "speed " + Format(speed) + " m/s beyond the limit " + Format(health.max_speed_m_s) +
-             " at keyframe " + std::to_string(t_ns) + " ns";
+      return {RejectionKind::kSpeedLimit, "speed " + Format(speed) + " m/s beyond the limit " +
+                                              Format(health.max_speed_m_s) + " at keyframe " +
+                                              std::to_string(t_ns) + " ns"};
     }
   }
   for (const auto& [id, landmark] : landmarks_) {
     if (!AllFinite(landmark.state.p_world)) {
       ++counters_.non_finite_states;
-      return "non-finite landmark " + std::to_string(id);
+      return {RejectionKind::kNonFiniteState, "non-finite landmark " + std::to_string(id)};
     }
   }
-  return "";
+  return {};
 }
 
 void KeyframeGraph::ReintegrateImu() {

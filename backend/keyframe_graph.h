@@ -45,6 +45,7 @@
 #include "backend/factor_graph.h"
 #include "backend/health.h"
 #include "backend/keyframe_input.h"
+#include "backend/rejection.h"
 #include "backend/states.h"
 #include "backend/window_solver.h"
 #include "core/calibration.h"
@@ -61,9 +62,9 @@ class KeyframeGraph {
 
   // Adds the keyframe's states and factors; `initial` (its t_ns is ignored) overrides the
   // initial value, otherwise it comes from the pose guess and the IMU prediction. Returns
-  // an empty string, or why the keyframe was not added (times not increasing).
-  std::string AddKeyframe(const KeyframeInput& input,
-                          const std::optional<KeyframeState>& initial = std::nullopt);
+  // why the keyframe was not added (times not increasing), or no rejection.
+  Rejection AddKeyframe(const KeyframeInput& input,
+                        const std::optional<KeyframeState>& initial = std::nullopt);
 
   // Removes the oldest keyframe: marginalized into a prior when `marginalize`, else its
   // factors are dropped. Returns its last estimate.
@@ -71,10 +72,9 @@ class KeyframeGraph {
   // Removes the newest keyframe and everything it brought (the health fallback).
   void RemoveNewestKeyframe();
 
-  // Runs the solver (backend/window_solver.h or Ceres), then checks the result; returns an
-  // empty string when healthy, else the reason. Does not restore anything (see Snapshot /
-  // Restore).
-  std::string SolveAndCheck(const SolverConfig& solver, SolveSummary* summary);
+  // Runs the solver (backend/window_solver.h or Ceres), then checks the result; returns no
+  // rejection when healthy. Does not restore anything (see Snapshot / Restore).
+  Rejection SolveAndCheck(const SolverConfig& solver, SolveSummary* summary);
   // Re-integrates the IMU segments whose bias estimate moved beyond the thresholds.
   void ReintegrateImu();
 
@@ -175,7 +175,7 @@ class KeyframeGraph {
   bool RedeclareLandmark(uint64_t id, KeyframeRecord* keyframe);
   void RemoveKeyframeBlocks(KeyframeRecord* keyframe);
 
-  std::string CheckStates();
+  Rejection CheckStates();
   SolveSummary SolveWithCeres(const SolverConfig& solver);
 
   BackendConfig config_;

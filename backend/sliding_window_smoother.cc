@@ -19,28 +19,28 @@ UpdateReport SlidingWindowSmoother::AddKeyframe(const KeyframeInput& input,
                                                 const std::optional<KeyframeState>& initial) {
   UpdateReport report;
   const bool first = graph_.NumKeyframes() == 0;
-  const std::string not_added = graph_.AddKeyframe(input, initial ? initial
-                                                          : first ? initial_state_
-                                                                  : std::nullopt);
-  if (!not_added.empty()) {
+  Rejection not_added = graph_.AddKeyframe(input, initial ? initial
+                                                  : first ? initial_state_
+                                                          : std::nullopt);
+  if (not_added) {
     ++graph_.counters().keyframes_rejected;
-    report.rejection_reason = not_added;
+    report.rejection = std::move(not_added);
     return report;
   }
 
   const auto solve_start = std::chrono::steady_clock::now();
   const KeyframeGraph::Snapshot before = graph_.TakeSnapshot();
   SolveSummary summary;
-  const std::string unhealthy = graph_.SolveAndCheck(config_.solver, &summary);
+  Rejection unhealthy = graph_.SolveAndCheck(config_.solver, &summary);
   report.solve_time_s = SecondsSince(solve_start);
   report.iterations = summary.iterations;
   report.initial_cost = summary.initial_cost;
   report.final_cost = summary.final_cost;
-  if (!unhealthy.empty()) {
+  if (unhealthy) {
     graph_.Restore(before);
     graph_.RemoveNewestKeyframe();
     ++graph_.counters().keyframes_rejected;
-    report.rejection_reason = unhealthy;
+    report.rejection = std::move(unhealthy);
     return report;
   }
   report.accepted = true;

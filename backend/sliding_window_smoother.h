@@ -25,6 +25,7 @@
 #include "backend/backend_config.h"
 #include "backend/keyframe_graph.h"
 #include "backend/keyframe_input.h"
+#include "backend/rejection.h"
 #include "backend/states.h"
 #include "core/calibration.h"
 
@@ -32,8 +33,8 @@ namespace perch::backend {
 
 struct UpdateReport {
   bool accepted = false;
-  std::string rejection_reason;  // why the keyframe was dropped (empty when accepted)
-  int iterations = 0;            // solver iterations (successful and unsuccessful steps)
+  Rejection rejection;  // why the keyframe was dropped (none when accepted)
+  int iterations = 0;   // solver iterations (successful and unsuccessful steps)
   double initial_cost = 0.0;
   double final_cost = 0.0;
   double solve_time_s = 0.0;

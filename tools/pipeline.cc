@@ -419,7 +419,7 @@ void Pipeline::ApplyKeyframeJob(KeyframeJob job) {
   }
   if (!job.report.accepted) {
     counters_.backend_rejections.push_back(std::to_string(job.input.t_ns) + ": " +
-                                           job.report.rejection_reason);
+                                           job.report.rejection.message);
     return;
   }
   last_keyframe_t_ns_ = job.input.t_ns;

@@ -398,7 +398,8 @@ Json ReportJson(const RunOptions& options, const Pipeline& pipeline, const RunSu
   if (pipeline.batch_report()) {
     const backend::BatchReport& b = *pipeline.batch_report();
     report["batch"] = {{"ok", b.ok},
-                       {"failure", b.failure},
+                       {"failure", b.failure.message},
+                       {"failure_kind", backend::RejectionKindName(b.failure.kind)},
                        {"iterations", b.iterations},
                        {"initial_cost", b.initial_cost},
                        {"final_cost", b.final_cost},

@@ -63,22 +63,10 @@ Json TimingJson(const StageTimings& timings) {
   return stages;
 }
 
-Json HealthJson(const backend::HealthCounters& h) {
-  return {{"keyframes_added", h.keyframes_added},
-          {"keyframes_rejected", h.keyframes_rejected},
-          {"failed_solves", h.failed_solves},
-          {"non_finite_states", h.non_finite_states},
-          {"bias_limit_exceeded", h.bias_limit_exceeded},
-          {"speed_limit_exceeded", h.speed_limit_exceeded},
-          {"rejected_observations", h.rejected_observations},
-          {"unknown_landmark_observations", h.unknown_landmark_observations},
-          {"rejected_new_landmarks", h.rejected_new_landmarks},
-          {"rejected_imu_segments", h.rejected_imu_segments},
-          {"rejected_relative_poses", h.rejected_relative_poses},
-          {"imu_reintegrations", h.imu_reintegrations},
-          {"fixed_from_relative_poses", h.fixed_from_relative_poses},
-          {"marginalizations", h.marginalizations},
-          {"redeclared_landmarks", h.redeclared_landmarks}};
+Json HealthJson(const backend::HealthCounters& health) {
+  Json json = Json::object();
+  health.Visit([&json](const char* name, int64_t value) { json[name] = value; });
+  return json;
 }
 
 }  // namespace perch::tools

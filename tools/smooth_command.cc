@@ -98,14 +98,16 @@ Smoothed SmoothBatch(const backend::BackendConfig& config, const RecordedMeasure
   Smoothed result;
   backend::BatchSmoother batch(config, recorded.rig);
   for (const RecordedKeyframe& keyframe : recorded.keyframes) {
-    const std::string reason = batch.AddKeyframe(keyframe.input, keyframe.estimate);
-    if (!reason.empty()) {
-      result.rejections.push_back(std::to_string(keyframe.input.t_ns) + ": " + reason);
+    const backend::Rejection rejection = batch.AddKeyframe(keyframe.input, keyframe.estimate);
+    if (rejection) {
+      result.rejections.push_back(std::to_string(keyframe.input.t_ns) + ": " + rejection.message);
     }
     if (keyframe.estimate) result.states[keyframe.input.t_ns] = *keyframe.estimate;
   }
   const backend::BatchReport report = batch.Optimize();
-  if (!report.ok) throw core::DegenerateInputError("batch smoothing failed: " + report.failure);
+  if (!report.ok) {
+    throw core::DegenerateInputError("batch smoothing failed: " + report.failure.message);
+  }
   for (const backend::KeyframeState& k : batch.Keyframes()) result.states[k.t_ns] = k;
   if (config.factors.time_offset.enabled) {
     result.time_offset_ns = core::SecondsToNs(batch.time_offset_s());
@@ -135,7 +137,7 @@ Smoothed ReplayWindow(const backend::BackendConfig& config, const RecordedMeasur
     const backend::KeyframeInput& input = recorded.keyframes[i].input;
     const backend::UpdateReport report = window.AddKeyframe(input);
     if (!report.accepted) {
-      result.rejections.push_back(std::to_string(input.t_ns) + ": " + report.rejection_reason);
+      result.rejections.push_back(std::to_string(input.t_ns) + ": " + report.rejection.message);
     }
     if (report.marginalized) result.states[report.marginalized->t_ns] = *report.marginalized;
     iterations += report.iterations;

@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <limits>
+#include <set>
+#include <string>
 
 #include "backend/sliding_window_smoother.h"
 #include "tests/backend/synthetic_vio.h"
@@ -126,11 +128,12 @@ TEST(HealthTest, AbsurdImuSegmentTriggersTheFallback) {
     const std::vector<KeyframeState> before = smoother.WindowKeyframes();
     const UpdateReport report = smoother.AddKeyframe(flight.inputs[k]);
     if (k != kBad) {
-      EXPECT_TRUE(report.accepted) << k << ": " << report.rejection_reason;
+      EXPECT_TRUE(report.accepted) << k << ": " << report.rejection.message;
       continue;
     }
     EXPECT_FALSE(report.accepted);
-    EXPECT_EQ(report.rejection_reason.substr(0, 6), "speed ") << report.rejection_reason;
+    EXPECT_EQ(report.rejection.kind, RejectionKind::kSpeedLimit) << report.rejection.message;
+    EXPECT_EQ(report.rejection.message.substr(0, 6), "speed ") << report.rejection.message;
     ExpectSameStates(smoother.WindowKeyframes(), before);
   }
   const HealthCounters& counters = smoother.counters();
@@ -153,7 +156,11 @@ TEST(HealthTest, BiasBeyondTheLimitNeverReachesTheOutputs) {
   std::string first_reason;
   for (const KeyframeInput& input : flight.inputs) {
     const UpdateReport report = smoother.AddKeyframe(input);
-    if (!report.accepted && first_reason.empty()) first_reason = report.rejection_reason;
+    EXPECT_EQ(report.accepted, !report.rejection);
+    if (!report.accepted) {
+      EXPECT_EQ(report.rejection.kind, RejectionKind::kBiasLimit);
+    }
+    if (!report.accepted && first_reason.empty()) first_reason = report.rejection.message;
     for (const KeyframeState& state : smoother.WindowKeyframes()) {
       EXPECT_LE(state.accel_bias_vector().norm(), 0.01);
     }
@@ -164,6 +171,20 @@ TEST(HealthTest, BiasBeyondTheLimitNeverReachesTheOutputs) {
   EXPECT_EQ(first_reason.substr(0, 31), "bias beyond limits at keyframe ") << first_reason;
   EXPECT_NE(first_reason.find("(limit 0.01)"), std::string::npos) << first_reason;
   EXPECT_TRUE(AllFinite(smoother.WindowKeyframes()));
+}
+
+TEST(HealthTest, VisitListsEveryCounterOnce) {
+  std::set<std::string> names;
+  HealthCounters counters;
+  counters.marginalizations = 3;
+  int64_t marginalizations = -1;
+  counters.Visit([&](const char* name, int64_t value) {
+    EXPECT_TRUE(names.insert(name).second) << name;
+    if (std::string(name) == "marginalizations") marginalizations = value;
+  });
+  // Every field is an int64_t counter: a field left out of Visit shows in the size.
+  EXPECT_EQ(names.size() * sizeof(int64_t), sizeof(HealthCounters));
+  EXPECT_EQ(marginalizations, 3);
 }
 
 }  // namespace

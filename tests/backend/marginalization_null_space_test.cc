@@ -100,7 +100,7 @@ NullSpaceResult RunWindowAndCheckNullSpace(bool first_estimate_jacobians) {
   smoother.SetInitialState(test::PerturbedFirstState(flight.truth.front(), 3));
   for (const KeyframeInput& input : flight.inputs) {
     const UpdateReport report = smoother.AddKeyframe(input);
-    EXPECT_TRUE(report.accepted) << report.rejection_reason;
+    EXPECT_TRUE(report.accepted) << report.rejection.message;
   }
 
   KeyframeGraph& graph = smoother.graph();

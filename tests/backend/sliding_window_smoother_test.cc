@@ -41,7 +41,7 @@ WindowRun RunWindow(const test::SyntheticVio& flight, const BackendConfig& confi
                                           : test::PerturbedFirstState(flight.truth.front(), seed));
   for (const KeyframeInput& input : flight.inputs) {
     const UpdateReport report = run.smoother->AddKeyframe(input);
-    EXPECT_TRUE(report.accepted) << report.rejection_reason;
+    EXPECT_TRUE(report.accepted) << report.rejection.message;
     if (report.marginalized) run.estimates.push_back(*report.marginalized);
   }
   for (const KeyframeState& state : run.smoother->WindowKeyframes()) {
@@ -79,7 +79,7 @@ TEST(SlidingWindowSmootherTest, ConvergesFromPerturbedStatesAndBatchIsAtLeastAsG
     batch.AddKeyframe(flight.inputs[k], window.estimates[k]);
   }
   const BatchReport report = batch.Optimize();
-  ASSERT_TRUE(report.ok) << report.failure;
+  ASSERT_TRUE(report.ok) << report.failure.message;
   const double batch_ate = test::AlignedPositionRmse(batch.Keyframes(), flight.truth);
   std::printf(
       "ATE (position + yaw aligned): pose guesses %.4f m, window %.4f m, batch %.4f m "

@@ -133,8 +133,8 @@ void RunWindow(benchmark::State& state, WindowPart part) {
         flight.inputs[next],
         next == 0 ? std::optional<backend::KeyframeState>(flight.truth[0]) : std::nullopt);
     ++next;
-    const std::string unhealthy = graph->SolveAndCheck(config.solver, &summary);
-    if (!unhealthy.empty()) state.SkipWithError(unhealthy.c_str());
+    const backend::Rejection unhealthy = graph->SolveAndCheck(config.solver, &summary);
+    if (unhealthy) state.SkipWithError(unhealthy.message.c_str());
     graph->ReintegrateImu();
     iterations = summary.iterations;
     const double solved = ThreadSeconds();
