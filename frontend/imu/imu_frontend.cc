@@ -2,7 +2,6 @@
 
 #include <utility>
 
-#include "core/error.h"
 #include "core/lie.h"
 #include "core/time.h"
 
@@ -13,11 +12,14 @@ ImuFrontend::ImuFrontend(std::vector<core::ImuSample> samples,
     : samples_(std::move(samples)), calibration_(calibration) {}
 
 std::optional<core::ImuSegment> ImuFrontend::CutCameraInterval(int64_t t0_ns, int64_t t1_ns) const {
-  try {
-    return core::CutImuSegment(samples_, t0_ns - time_offset_ns_, t1_ns - time_offset_ns_);
-  } catch (const core::DegenerateInputError&) {
+  const int64_t t0_imu_ns = t0_ns - time_offset_ns_;
+  const int64_t t1_imu_ns = t1_ns - time_offset_ns_;
+  // Checked here so that a gap is an answer, not an exception (CutImuSegment throws).
+  if (t1_imu_ns <= t0_imu_ns || samples_.empty() || samples_.front().t_ns > t0_imu_ns ||
+      samples_.back().t_ns < t1_imu_ns) {
     return std::nullopt;
   }
+  return core::CutImuSegment(samples_, t0_imu_ns, t1_imu_ns);
 }
 
 std::optional<Eigen::Quaterniond> ImuFrontend::GyroRotation(
