@@ -307,8 +307,6 @@ void KeyframeGraph::AddObservations(const KeyframeInput& input, KeyframeRecord* 
 
 void KeyframeGraph::AddRelativePoses(const KeyframeInput& input) {
   for (const core::RelativePoseMeasurement& measurement : input.relative_poses) {
-    const FactorSource source =
-        measurement.source == "visual" ? FactorSource::kVisual : FactorSource::kIcp;
     // A loop closure whose `from` keyframe left the window holds it at T_world_from.
     const bool fixed_from =
         !HasKeyframe(measurement.t_from_ns) && measurement.T_world_from.has_value();
@@ -336,7 +334,8 @@ void KeyframeGraph::AddRelativePoses(const KeyframeInput& input) {
       continue;
     }
     if (fixed_from) ++counters_.fixed_from_relative_poses;
-    graph_.AddFactor(source, std::move(cost), MakeLossPtr(config_.factors.icp.loss), blocks);
+    graph_.AddFactor(FactorSource::kIcp, std::move(cost), MakeLossPtr(config_.factors.icp.loss),
+                     blocks);
   }
 }
 

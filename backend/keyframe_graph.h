@@ -16,8 +16,8 @@
 // - Time offset (factors.time_offset.enabled): one 1-double block td shared by all IMU
 //   factors (their 9th block), with a prior at the first keyframe; the segments must span
 //   [previous t - td0, t - td0] for the td0 the input says they were cut with.
-// - Relative poses: one factor per measurement between two keyframes in the graph; source
-//   "visual" when the measurement's source is "visual", else "icp".
+// - Relative poses: one factor per measurement between two keyframes in the graph, with the
+//   relative-pose config (factors.icp) whatever its producer; counted as source "icp".
 // Bad inputs are rejected one by one and counted (HealthCounters); they never throw.
 //
 // Removing a keyframe (RemoveOldestKeyframe) either marginalizes it with the landmarks it
