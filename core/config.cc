@@ -15,8 +15,11 @@
 namespace perch::core {
 namespace {
 
+// The prefix of the layers made from --set assignments, whose positions mean nothing.
+constexpr const char* kSetSource = "--set ";
+
 std::string Position(const std::string& source, const YAML::Mark& mark) {
-  if (mark.is_null()) return source;
+  if (mark.is_null() || source.rfind(kSetSource, 0) == 0) return source;
   return source + ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1);
 }
 
@@ -214,7 +217,10 @@ void ConfigReader::LeaveSection() {
   state_->frames.pop_back();
 }
 
-void ConfigReader::FinishRoot() { state_->CheckUnknownKeys(); }
+void ConfigReader::FinishRoot() {
+  state_->frames.back().visited.insert("extends");  // resolved by ConfigLayers
+  state_->CheckUnknownKeys();
+}
 
 bool ConfigReader::ReadChoiceName(const char* key, const std::vector<std::string>& names,
                                   std::string* name) {
@@ -303,6 +309,75 @@ std::string ReadTextFile(const std::filesystem::path& path) {
   text << in.rdbuf();
   if (in.bad()) throw InputError("cannot read " + path.string());
   return text.str();
+}
+
+namespace {
+
+// The `extends` path of a config text, relative to `path`; empty when it has none.
+std::filesystem::path ExtendsPath(const std::string& text, const std::filesystem::path& path) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(Position(path.string(), e.mark) + ": invalid YAML: " + e.msg);
+  }
+  if (!root.IsMap() || !root["extends"]) return {};
+  const YAML::Node extends = root["extends"];
+  if (!extends.IsScalar() || extends.Scalar().empty()) {
+    throw ConfigError(Position(path.string(), extends.Mark()) +
+                      ": extends: expected the path of a config file");
+  }
+  return path.parent_path() / extends.Scalar();
+}
+
+}  // namespace
+
+// `a.b.c=value` as the YAML of that one key.
+ConfigLayer ConfigAssignmentLayer(const std::string& assignment) {
+  const std::string source = kSetSource + assignment;
+  const size_t equals = assignment.find('=');
+  const std::string key_path = assignment.substr(0, equals);
+  const auto bad = [&](const std::string& why) {
+    return ConfigError(source + ": expected key.path=value (" + why + ")");
+  };
+  if (equals == std::string::npos) throw bad("no '='");
+  std::vector<std::string> keys;
+  std::stringstream keys_in(key_path);
+  for (std::string key; std::getline(keys_in, key, '.');) {
+    if (key.empty() ||
+        key.find_first_not_of("abcdefghijklmnopqrstuvwxyz"
+                              "ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_") != std::string::npos) {
+      throw bad("bad key '" + key + "'");
+    }
+    keys.push_back(key);
+  }
+  if (keys.empty() || key_path.back() == '.') throw bad("no key");
+  std::string text;
+  for (size_t i = 0; i < keys.size(); ++i) {
+    text += std::string(2 * i, ' ') + keys[i] + ":" + (i + 1 < keys.size() ? "\n" : " ");
+  }
+  return {text + assignment.substr(equals + 1) + "\n", source};
+}
+
+std::vector<ConfigLayer> ConfigLayers(const std::filesystem::path& path) {
+  std::vector<ConfigLayer> layers;
+  std::vector<std::filesystem::path> chain;
+  for (std::filesystem::path file = path; !file.empty();) {
+    const std::filesystem::path normal = std::filesystem::weakly_canonical(file);
+    if (std::find(chain.begin(), chain.end(), normal) != chain.end()) {
+      throw ConfigError(chain.back().string() + ": extends: " + file.string() +
+                        " extends itself through the chain");
+    }
+    if (!chain.empty() && !std::filesystem::exists(file)) {
+      throw ConfigError(chain.back().string() + ": extends: " + file.string() + " not found");
+    }
+    chain.push_back(normal);
+    std::string text = ReadTextFile(file);
+    const std::filesystem::path base = ExtendsPath(text, file);
+    layers.insert(layers.begin(), {std::move(text), file.string()});
+    file = base;
+  }
+  return layers;
 }
 
 size_t EditDistance(const std::string& a, const std::string& b) {

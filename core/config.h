@@ -22,6 +22,11 @@
 // Keys absent from the file keep their defaults. Unknown keys are errors that suggest the
 // nearest valid key; wrong types and failed Validate() checks are errors of the form
 // `file:line:column: key.path: message`. ConfigToYaml writes the effective config back.
+//
+// Overlays: a file may start from another with a top-level `extends: PATH` (relative to the
+// file; chains allowed, cycles are errors) and override keys; `--set key.path=value`
+// assignments (the value in YAML: 0.5, true, [1, 2], "text") apply on top, in order. Each
+// layer is validated when applied, so a base file must be valid on its own.
 
 #include <filesystem>
 #include <memory>
@@ -183,10 +188,35 @@ void ApplyConfigYaml(const std::string& yaml_text, const std::string& source_nam
 // Reads a file's whole text; throws InputError when it cannot be read.
 std::string ReadTextFile(const std::filesystem::path& path);
 
+// One YAML text of a config and the name its messages use.
+struct ConfigLayer {
+  std::string text;
+  std::string source;
+};
+
+// The file's `extends` chain, base first, ending with the file itself. Throws ConfigError
+// (bad extends, cycle) and InputError (unreadable file).
+std::vector<ConfigLayer> ConfigLayers(const std::filesystem::path& path);
+// A `--set key.path=value` assignment as a layer; throws ConfigError when malformed.
+ConfigLayer ConfigAssignmentLayer(const std::string& assignment);
+
+// Applies `--set` assignments in order on top of `config` (each validated).
 template <class Config>
-Config LoadConfigFile(const std::filesystem::path& path) {
+void ApplyConfigAssignments(const std::vector<std::string>& assignments, Config* config) {
+  for (const std::string& assignment : assignments) {
+    const ConfigLayer layer = ConfigAssignmentLayer(assignment);
+    ApplyConfigYaml(layer.text, layer.source, config);
+  }
+}
+
+template <class Config>
+Config LoadConfigFile(const std::filesystem::path& path,
+                      const std::vector<std::string>& assignments = {}) {
   Config config;
-  ApplyConfigYaml(ReadTextFile(path), path.string(), &config);
+  for (const ConfigLayer& layer : ConfigLayers(path)) {
+    ApplyConfigYaml(layer.text, layer.source, &config);
+  }
+  ApplyConfigAssignments(assignments, &config);
   return config;
 }
 
@@ -196,12 +226,14 @@ Config LoadConfigFile(const std::filesystem::path& path) {
 template <class Config>
 Config LoadConfigSection(const std::filesystem::path& path, const char* key) {
   Config config;
-  ConfigReader reader(ReadTextFile(path), path.string());
-  reader(key, config);
-  try {
-    ValidateSection(key, config);
-  } catch (const ConfigValueError& e) {
-    reader.ThrowValidationError(e);
+  for (const ConfigLayer& layer : ConfigLayers(path)) {
+    ConfigReader reader(layer.text, layer.source);
+    reader(key, config);
+    try {
+      ValidateSection(key, config);
+    } catch (const ConfigValueError& e) {
+      reader.ThrowValidationError(e);
+    }
   }
   return config;
 }

@@ -44,6 +44,10 @@ printf 'ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty floa
 printf '# t x y z qx qy qz qw\n1.0 0 0 0 0 0 0 1\n1.05 0.1 0 0 0 0 0.0499792 0.9987503\n' \
   >build-fuzz/seeds/trajectory_fuzz/tum.txt
 
+# Recorded measurements (tools/recorded_measurements.h): an empty file of version 1.
+mkdir -p build-fuzz/seeds/measurements_fuzz
+printf 'perchkfs\001\000\000\000\000\000\000\000' >build-fuzz/seeds/measurements_fuzz/empty.bin
+
 mkdir -p build-fuzz/findings
 for target in "${targets[@]}"; do
   mkdir -p "build-fuzz/corpus/$target"

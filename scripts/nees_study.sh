@@ -34,20 +34,26 @@ done
 flights="${flights:-$out}"
 mkdir -p "$out" "$flights"
 
-# The study's config: the given one with covariances on, no map, and a gauge prior far
+# The study's overrides of the given config: covariances on, no map, and a gauge prior far
 # tighter than the errors studied, so the covariances are relative to the first keyframe.
-study_config="$out/pipeline.yaml"
-sed -e 's/^run:$/run:\n  build_map: false/' \
-    -e 's/^\(      position_sigma_m:\).*/\1 1.0e-5/' \
-    -e 's/^\(      yaw_sigma_rad:\).*/\1 1.0e-5/' \
-    -e 's/^\(    first_estimate_jacobians:.*\)$/\1\n    covariance: true/' \
-    "$config" > "$study_config"
-if ! grep -q 'gyro_rotation_prior: true' "$config"; then  # vision only: tilt is gauge too
-  sed -i 's/^\(      roll_pitch_sigma_rad:\).*/\1 1.0e-5/' "$study_config"
+overrides=(--set run.build_map=false --set backend.window.covariance=true
+  --set backend.factors.priors.position_sigma_m=1.0e-5
+  --set backend.factors.priors.yaw_sigma_rad=1.0e-5)
+# Whether the config or a file it extends turns the gyro on.
+uses_gyro() {
+  local file=$1 base
+  while [ -n "$file" ]; do
+    grep -q 'gyro_rotation_prior: true' "$file" && return 0
+    base=$(sed -n 's/^extends: *//p' "$file")
+    [ -n "$base" ] || return 1
+    file="$(dirname "$file")/$base"
+  done
+  return 1
+}
+if ! uses_gyro "$config"; then  # vision only: tilt is gauge too
+  overrides+=(--set backend.factors.priors.roll_pitch_sigma_rad=1.0e-5)
 fi
-for key in 'build_map: false' 'position_sigma_m: 1.0e-5' 'yaw_sigma_rad: 1.0e-5' 'covariance: true'; do
-  grep -q "$key" "$study_config" || { echo "nees_study: could not set $key in $config" >&2; exit 2; }
-done
+printf '%s\n' "# $config with: ${overrides[*]}" > "$out/pipeline_overrides.txt"
 
 for seed in $(seq 1 "$seeds"); do
   flight="$flights/flight_$seed" run="$out/run_$seed"
@@ -56,8 +62,8 @@ for seed in $(seq 1 "$seeds"); do
   [ -f "$flight/mav0/state_groundtruth_estimate0/data.csv" ] ||
     "$perch" simulate --config "$scenario" --duration "$duration" --seed "$seed" --out "$flight" \
       --force --quiet > /dev/null
-  "$perch" run --dataset "$flight" --config "$study_config" --out "$run" --force --quiet \
-    > "$out/run_$seed.log"
+  "$perch" run --dataset "$flight" --config "$config" "${overrides[@]}" --out "$run" --force \
+    --quiet > "$out/run_$seed.log"
 done
 
 echo "# NEES study: $seeds seeds of $scenario ($duration s), $config"

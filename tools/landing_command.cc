@@ -25,6 +25,7 @@
 #include "sim/landing_truth.h"
 #include "tools/command.h"
 #include "tools/map_report.h"
+#include "tools/option_checks.h"
 #include "tools/text_table.h"
 
 namespace perch::tools {
@@ -34,6 +35,7 @@ namespace {
 struct LandingOptions {
   std::string map_path;
   std::string config_path;
+  std::vector<std::string> assignments;  // --set
   std::string out_dir;
   std::string trajectory_path;
   std::string truth_dir;
@@ -88,6 +90,7 @@ int RunLanding(const LandingOptions& options) {
   } else {
     config.Validate();
   }
+  core::ApplyConfigAssignments(options.assignments, &config);
   const mapping::PointCloud cloud = mapping::ReadPointCloud(options.map_path);
   if (cloud.empty()) throw core::InputError(options.map_path + ": the map has no points");
   std::vector<Eigen::Vector3d> trajectory;
@@ -126,6 +129,7 @@ void AddLandingCommand(CLI::App& app, CommandRunner* run) {
   command->add_option("--out", options->out_dir, "output folder (created if missing)")->required();
   command->add_option("--config", options->config_path,
                       "landing config (YAML, see configs/landing.yaml; default: built-in)");
+  AddSetOption(command, &options->assignments);
   command->add_option("--trajectory", options->trajectory_path,
                       "trajectory to draw (TUM, EuRoC CSV or KITTI)");
   command->add_option("--truth", options->truth_dir,

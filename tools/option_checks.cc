@@ -55,4 +55,14 @@ CLI::Validator Count(uint64_t max) {
       range);
 }
 
+void AddSetOption(CLI::App* command, std::vector<std::string>* assignments) {
+  command
+      ->add_option("--set", *assignments,
+                   "override a config key, e.g. --set backend.window.size=15 (repeatable, "
+                   "applied in order after the file; the value is YAML)")
+      ->type_name("KEY.PATH=VALUE")
+      ->take_all()
+      ->allow_extra_args(false);
+}
+
 }  // namespace perch::tools

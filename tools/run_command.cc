@@ -75,6 +75,7 @@ namespace fs = std::filesystem;
 struct RunOptions {
   std::string dataset_dir;
   std::string config_path;
+  std::vector<std::string> assignments;  // --set
   std::string out_dir;
   size_t max_frames = 0;
   double start_time_s = 0.0;  // after the first stereo frame
@@ -653,7 +654,8 @@ RunEvaluation EvaluateRun(const Pipeline& pipeline, const core::EurocDataset& da
 
 int RunRun(const RunOptions& options) {
   const Clock::time_point start = Clock::now();
-  const PipelineConfig config = core::LoadConfigFile<PipelineConfig>(options.config_path);
+  const PipelineConfig config =
+      core::LoadConfigFile<PipelineConfig>(options.config_path, options.assignments);
   core::EurocReadOptions read;
   read.strict = options.strict;
   read.max_rejected_fraction = options.max_rejected_fraction;
@@ -776,6 +778,7 @@ void AddRunCommand(CLI::App& app, CommandRunner* run) {
                   "pipeline config, e.g. configs/vio.yaml (see configs/)")
       ->required();
   cmd->add_option("--out", options->out_dir, "run folder for the outputs")->required();
+  AddSetOption(cmd, &options->assignments);
   cmd->add_option("--max-frames", options->max_frames, "process only the first N frames (0: all)")
       ->check(Count(kMaxFrames))
       ->capture_default_str();

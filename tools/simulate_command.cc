@@ -29,6 +29,7 @@ using Clock = core::SteadyClock;
 
 struct SimulateOptions {
   std::string config_path;
+  std::vector<std::string> assignments;  // --set
   std::string out_dir;
   std::optional<int64_t> seed;
   std::optional<double> duration_s;
@@ -45,6 +46,7 @@ sim::SimulationConfig LoadConfig(const SimulateOptions& options) {
   if (!options.config_path.empty()) {
     config = core::LoadConfigFile<sim::SimulationConfig>(options.config_path);
   }
+  core::ApplyConfigAssignments(options.assignments, &config);
   if (options.seed) config.seed = *options.seed;
   if (options.duration_s) config.flight.duration_s = *options.duration_s;
   if (options.no_images) config.output.images = false;
@@ -96,6 +98,7 @@ void AddSimulateCommand(CLI::App& app, CommandRunner* run) {
                    "scenario YAML (configs/sim/short.yaml, survey.yaml, long.yaml); "
                    "default: the built-in 90 s survey")
       ->check(CLI::ExistingFile);
+  AddSetOption(simulate, &options->assignments);
   simulate
       ->add_option("--out", options->out_dir,
                    "output folder (gets mav0/, landing_truth/, "

@@ -56,6 +56,7 @@ enum class SmoothMode { kBatch, kWindow };
 struct SmoothOptions {
   std::string run_dir;
   std::string config_path;
+  std::vector<std::string> assignments;  // --set
   std::string out_dir;
   SmoothMode mode = SmoothMode::kBatch;
   std::string gt_path;  // empty: the recorded dataset's ground truth, if any
@@ -257,7 +258,8 @@ std::string ReportText(const Json& report) {
 
 int RunSmooth(const SmoothOptions& options) {
   const Clock::time_point start = Clock::now();
-  const PipelineConfig config = core::LoadConfigFile<PipelineConfig>(options.config_path);
+  const PipelineConfig config =
+      core::LoadConfigFile<PipelineConfig>(options.config_path, options.assignments);
   const RecordedMeasurements recorded =
       ReadRecordedMeasurements(fs::path(options.run_dir) / "measurements");
   const double read_s = SecondsSince(start);
@@ -326,6 +328,7 @@ void AddSmoothCommand(CLI::App& app, CommandRunner* run) {
                   "pipeline config whose backend section is used, e.g. configs/vio_batch.yaml")
       ->required();
   cmd->add_option("--out", options->out_dir, "folder for the outputs")->required();
+  AddSetOption(cmd, &options->assignments);
   cmd->add_option("--mode", options->mode,
                   "batch: all keyframes at once; window: replay the window")
       ->transform(CLI::CheckedTransformer(

@@ -2,7 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
+#include <functional>
+#include <string>
+#include <vector>
 
 #include "tests/support/test_data.h"
 
@@ -162,6 +166,82 @@ TEST(ConfigTest, LoadConfigSectionReadsOneSectionOnly) {
     EXPECT_NE(std::string(e.what()).find("bad.yaml:2:19: solver.max_iterations: must be positive"),
               std::string::npos)
         << e.what();
+  }
+}
+
+std::string ErrorOf(const std::function<void()>& load) {
+  try {
+    load();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(ConfigTest, ExtendsChainsOverlaysAndResolvesPathsRelativeToTheFile) {
+  const auto dir = test::MakeTempDir();
+  std::filesystem::create_directories(dir / "base");
+  std::ofstream(dir / "base" / "a.yaml")
+      << "window_size: 3\nname: a\nsolver:\n  max_iterations: 4\n";
+  std::ofstream(dir / "base" / "b.yaml") << "extends: a.yaml\nname: b\n";
+  std::ofstream(dir / "c.yaml") << "extends: base/b.yaml\nsolver:\n  type: sparse\n";
+  const WindowConfig c = LoadConfigFile<WindowConfig>(dir / "c.yaml");
+  EXPECT_EQ(c.window_size, 3);                // from a
+  EXPECT_EQ(c.name, "b");                     // b over a
+  EXPECT_EQ(c.solver.max_iterations, 4);      // a, inside a section c also sets
+  EXPECT_EQ(c.solver.type, Solver::kSparse);  // c
+  EXPECT_EQ(c.huber_sigmas, 2.0);             // default
+  EXPECT_EQ(LoadConfigSection<SolverConfig>(dir / "c.yaml", "solver").max_iterations, 4);
+
+  std::ofstream(dir / "loop1.yaml") << "extends: loop2.yaml\n";
+  std::ofstream(dir / "loop2.yaml") << "extends: loop1.yaml\n";
+  EXPECT_NE(
+      ErrorOf([&] { LoadConfigFile<WindowConfig>(dir / "loop1.yaml"); }).find("extends itself"),
+      std::string::npos);
+  std::ofstream(dir / "lost.yaml") << "extends: nowhere.yaml\n";
+  EXPECT_NE(ErrorOf([&] {
+              LoadConfigFile<WindowConfig>(dir / "lost.yaml");
+            }).find("lost.yaml: extends: " + (dir / "nowhere.yaml").string() + " not found"),
+            std::string::npos);
+  std::ofstream(dir / "list.yaml") << "extends: [a.yaml]\n";
+  EXPECT_NE(ErrorOf([&] {
+              LoadConfigFile<WindowConfig>(dir / "list.yaml");
+            }).find("list.yaml:1:10: extends: expected the path of a config file"),
+            std::string::npos);
+  // A base whose own value is invalid is an error at its position, whatever the overlay.
+  std::ofstream(dir / "bad_base.yaml") << "window_size: 1\n";
+  std::ofstream(dir / "fix.yaml") << "extends: bad_base.yaml\nwindow_size: 5\n";
+  EXPECT_NE(ErrorOf([&] {
+              LoadConfigFile<WindowConfig>(dir / "fix.yaml");
+            }).find("bad_base.yaml:1:14: window_size: must be at least 2"),
+            std::string::npos);
+}
+
+TEST(ConfigTest, SetAssignmentsOverrideTheFileInOrder) {
+  const auto dir = test::MakeTempDir();
+  std::ofstream(dir / "c.yaml") << "window_size: 3\n";
+  const WindowConfig c = LoadConfigFile<WindowConfig>(
+      dir / "c.yaml", {"window_size=7", "solver.type=sparse", "lengths_m=[0.5, 4]",
+                       "name=\"two words\"", "window_size=8"});
+  EXPECT_EQ(c.window_size, 8);
+  EXPECT_EQ(c.solver.type, Solver::kSparse);
+  EXPECT_EQ(c.lengths_m, (std::vector<double>{0.5, 4.0}));
+  EXPECT_EQ(c.name, "two words");
+  WindowConfig defaults;
+  ApplyConfigAssignments({"marginalize=false"}, &defaults);
+  EXPECT_FALSE(defaults.marginalize);
+
+  const auto error = [&](const std::string& assignment) {
+    return ErrorOf([&] { LoadConfigFile<WindowConfig>(dir / "c.yaml", {assignment}); });
+  };
+  EXPECT_EQ(error("window_size=1"), "--set window_size=1: window_size: must be at least 2 (got 1)");
+  EXPECT_EQ(error("solver.max_iteratons=3"),
+            "--set solver.max_iteratons=3: solver.max_iteratons: unknown key (did you mean "
+            "'max_iterations'?)");
+  EXPECT_EQ(error("window_size=x"),
+            "--set window_size=x: window_size: expected an integer, got 'x'");
+  for (const std::string& bad : {"window_size", "=3", "solver..type=dense", "a b=1", "solver.=1"}) {
+    EXPECT_EQ(error(bad).rfind("--set " + bad + ": expected key.path=value", 0), 0u) << error(bad);
   }
 }
 

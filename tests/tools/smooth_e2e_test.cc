@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <fstream>
 #include <string>
 #include <vector>
 
@@ -18,17 +17,6 @@ namespace perch::tools {
 namespace {
 
 namespace fs = std::filesystem;
-
-// A shipped pipeline that records its measurements and builds no map.
-fs::path RecordingConfig(const std::string& pipeline, const fs::path& dir) {
-  std::string text = test::ReadText(test::SourceDir() / "configs" / (pipeline + ".yaml"));
-  const size_t run = text.find("run:\n");
-  EXPECT_NE(run, std::string::npos);
-  text.replace(run, 5, "run:\n  record_measurements: true\n  build_map: false\n");
-  const fs::path path = dir / (pipeline + "_recording.yaml");
-  std::ofstream(path) << text;
-  return path;
-}
 
 int Smooth(const fs::path& run, const std::string& pipeline, const fs::path& out,
            const std::vector<std::string>& extra = {}) {
@@ -61,10 +49,11 @@ TEST(SmoothE2eTest, RecordedRunSmoothsAgainWithAnyBackend) {
   const fs::path flight = dir / "flight";
   ASSERT_EQ(test::SimulateScenario("short", flight), kExitOk);
   const fs::path run = dir / "vio_batch";
-  ASSERT_EQ(test::RunPerch(
-                AddRunCommand, "run",
-                {"--dataset", flight.string(), "--config",
-                 RecordingConfig("vio_batch", dir).string(), "--out", run.string(), "--quiet"}),
+  ASSERT_EQ(test::RunPerch(AddRunCommand, "run",
+                           {"--dataset", flight.string(), "--config",
+                            (test::SourceDir() / "configs" / "vio_batch.yaml").string(), "--out",
+                            run.string(), "--quiet", "--set", "run.record_measurements=true",
+                            "--set", "run.build_map=false"}),
             kExitOk);
   ASSERT_TRUE(fs::exists(run / "measurements" / "manifest.json"));
   const nlohmann::json manifest = test::ReadJson(run / "measurements" / "manifest.json");
