@@ -240,7 +240,7 @@ TEST(ConfigTest, SetAssignmentsOverrideTheFileInOrder) {
             "'max_iterations'?)");
   EXPECT_EQ(error("window_size=x"),
             "--set window_size=x: window_size: expected an integer, got 'x'");
-  for (const std::string& bad : {"window_size", "=3", "solver..type=dense", "a b=1", "solver.=1"}) {
+  for (const std::string bad : {"window_size", "=3", "solver..type=dense", "a b=1", "solver.=1"}) {
     EXPECT_EQ(error(bad).rfind("--set " + bad + ": expected key.path=value", 0), 0u) << error(bad);
   }
 }
