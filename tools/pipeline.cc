@@ -58,9 +58,7 @@ backend::BackendConfig VisualStartConfig(backend::BackendConfig config) {
 
 Pipeline::Pipeline(const PipelineConfig& config, const core::StereoRigCalibration& rig,
                    std::vector<core::ImuSample> imu)
-    : Pipeline(config, rig, std::move(imu),
-               MakeFrontends(config, rig, core::StereoRectifier(rig).rectified_left().T_body_cam)) {
-}
+    : Pipeline(config, rig, std::move(imu), FrontendParts{}) {}
 
 Pipeline::Pipeline(const PipelineConfig& config, const core::StereoRigCalibration& rig,
                    std::vector<core::ImuSample> imu, FrontendParts parts)
@@ -69,10 +67,11 @@ Pipeline::Pipeline(const PipelineConfig& config, const core::StereoRigCalibratio
       imu_(std::move(imu), rig.imu),
       rectifier_(std::make_unique<core::StereoRectifier>(rig)),
       T_body_cam_(rectifier_->rectified_left().T_body_cam),
-      tracker_(std::move(parts.tracker)),
-      producers_(std::move(parts.producers)),
       jobs_(config.run.backend_lag_frames) {
-  if (!tracker_) throw core::InputError("the pipeline has no tracker");
+  // The config's frontends need the rectified camera, so they are built here.
+  if (!parts.tracker) parts = MakeFrontends(config_, rig_, T_body_cam_);
+  tracker_ = std::move(parts.tracker);
+  producers_ = std::move(parts.producers);
   bool dense_cloud = config_.run.build_map;
   for (const auto& producer : producers_) {
     dense_cloud = dense_cloud || producer->needs_dense_cloud();

@@ -152,7 +152,7 @@ class Pipeline {
   Pipeline(const PipelineConfig& config, const core::StereoRigCalibration& rig,
            std::vector<core::ImuSample> imu);
   // With these frontends instead of the config's (the config's frontend and icp sections
-  // are then unused).
+  // are then unused); parts without a tracker stand for the config's frontends.
   Pipeline(const PipelineConfig& config, const core::StereoRigCalibration& rig,
            std::vector<core::ImuSample> imu, FrontendParts parts);
   ~Pipeline();

@@ -4,12 +4,11 @@
 #include <array>
 #include <cmath>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 #include <type_traits>
 #include <utility>
 
 #include "core/atomic_file.h"
+#include "core/config.h"
 #include "core/error.h"
 #include "factors/pose_manifold.h"
 
@@ -280,14 +279,6 @@ core::CameraCalibration CameraFromJson(const Json& json) {
   return c;
 }
 
-std::string ReadWholeFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw core::InputError("cannot read " + path.string());
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  return bytes.str();
-}
-
 }  // namespace
 
 Json RigJson(const core::StereoRigCalibration& rig) {
@@ -376,7 +367,7 @@ RecordedMeasurements ReadRecordedMeasurements(const fs::path& dir) {
   RecordedMeasurements measurements;
   size_t count = 0;
   try {
-    const Json manifest = Json::parse(ReadWholeFile(manifest_path));
+    const Json manifest = Json::parse(core::ReadTextFile(manifest_path));
     if (manifest.at("format") != kFormatName) throw core::InputError("not a perch manifest");
     const int version = manifest.at("version").get<int>();
     if (version != kMeasurementsVersion) {
@@ -392,7 +383,8 @@ RecordedMeasurements ReadRecordedMeasurements(const fs::path& dir) {
     throw core::InputError(manifest_path.string() + ": " + e.what());
   }
   const fs::path keyframes_path = dir / "keyframes.bin";
-  measurements.keyframes = DecodeKeyframes(ReadWholeFile(keyframes_path), keyframes_path.string());
+  measurements.keyframes =
+      DecodeKeyframes(core::ReadTextFile(keyframes_path), keyframes_path.string());
   if (measurements.keyframes.size() != count) {
     throw core::InputError(keyframes_path.string() + " holds " +
                            std::to_string(measurements.keyframes.size()) +

@@ -166,11 +166,11 @@ std::vector<core::RelativePoseMeasurement> RecordedRelativePoses(
 }
 
 // Writes pose_graph.g2o and pose_graph_vertices.csv; returns their summary.
-Json WritePoseGraph(const core::Trajectory& keyframes, const RecordedMeasurements& recorded,
-                    int64_t time_offset_ns, const SmoothOptions& options, const fs::path& out) {
+Json WritePoseGraph(const Smoothed& smoothed, const RecordedMeasurements& recorded,
+                    const SmoothOptions& options, const fs::path& out) {
+  const int64_t time_offset_ns = smoothed.time_offset_ns;
   std::map<int64_t, core::SE3d> poses;
-  for (const core::StampedPose& pose : keyframes)
-    poses[pose.t_ns + time_offset_ns] = pose.T_world_body;
+  for (const auto& [t_ns, state] : smoothed.states) poses[t_ns] = state.T_world_body();
   Eigen::Matrix<double, 6, 6> odometry = Eigen::Matrix<double, 6, 6>::Zero();
   const double sigma_rad = options.odometry_sigma_deg * M_PI / 180.0;
   odometry.diagonal() << Eigen::Vector3d::Constant(1.0 / std::pow(options.odometry_sigma_m, 2)),
@@ -289,21 +289,20 @@ int RunSmooth(const SmoothOptions& options) {
   core::WriteFileAtomic(out / "keyframe_states.csv",
                         KeyframeStatesCsv(smoothed.states, smoothed.time_offset_ns));
   core::WriteFileAtomic(out / "config.yaml", core::ConfigToYaml(config));
-  Json report = {
-      {"run", options.run_dir},
-      {"config", options.config_path},
-      {"mode", batch ? "batch" : "window"},
-      {"keyframes_recorded", recorded.keyframes.size()},
-      {"keyframes_estimated", smoothed.states.size()},
-      {"rejections", smoothed.rejections},
-      {"factors", FactorCountsJson(smoothed.factors)},
-      {"solver", smoothed.solver},
-      {"backend_health", HealthJson(smoothed.health)},
-      {"time_offset_s", core::NsToSeconds(smoothed.time_offset_ns)},
-      {"read_s", read_s},
-      {"smooth_s", smooth_s},
-      {"pose_graph", WritePoseGraph(keyframes, recorded, smoothed.time_offset_ns, options, out)},
-      {"metrics", Json::object()}};
+  Json report = {{"run", options.run_dir},
+                 {"config", options.config_path},
+                 {"mode", batch ? "batch" : "window"},
+                 {"keyframes_recorded", recorded.keyframes.size()},
+                 {"keyframes_estimated", smoothed.states.size()},
+                 {"rejections", smoothed.rejections},
+                 {"factors", FactorCountsJson(smoothed.factors)},
+                 {"solver", smoothed.solver},
+                 {"backend_health", HealthJson(smoothed.health)},
+                 {"time_offset_s", core::NsToSeconds(smoothed.time_offset_ns)},
+                 {"read_s", read_s},
+                 {"smooth_s", smooth_s},
+                 {"pose_graph", WritePoseGraph(smoothed, recorded, options, out)},
+                 {"metrics", Json::object()}};
   if (!gt_path.empty()) report["metrics"] = Evaluate(gt_path, out);
   report["wall_s"] = SecondsSince(start);
   core::WriteFileAtomic(out / "report.json", report.dump(2) + "\n");

@@ -1,5 +1,6 @@
 #include "frontend/icp/icp_producer.h"
 
+#include <cstring>
 #include <utility>
 
 #include "core/csv_format.h"
@@ -35,7 +36,7 @@ void IcpProducer::Record(int64_t t_ns, const char* kind, IcpResult icp, double m
       r.degeneracy.ConstrainedAxes() + ',' + FixedDecimals(icp.correction_m, 4) + ',' +
       FixedDecimals(icp.correction_deg, 3) + ',' + FixedDecimals(ms, 2) + ',' +
       core::PoseCsv(T_target_source_body) + ",\"" + r.failure + "\"");
-  out->outcomes.push_back(std::string(kind == std::string("loop") ? "loop_" : "") +
+  out->outcomes.push_back(std::string(std::strcmp(kind, "loop") == 0 ? "loop_" : "") +
                           IcpOutcomeName(icp.outcome));
   if (icp.measurement) out->relative_poses.push_back(std::move(*icp.measurement));
 }
