@@ -135,20 +135,6 @@ Flight ReadFlight(const core::EurocDataset& dataset, size_t max_frames, double s
   return flight;
 }
 
-// SE(3) alignment, unless the ground truth barely moves while the frames are taken: then
-// Umeyama's rotation would be fitted to noise, and the first poses are aligned instead.
-core::AlignmentMode AlignmentFor(const core::Trajectory& gt, const core::Trajectory& frames) {
-  constexpr double kMinExtentM = 1.0;
-  std::optional<Eigen::Vector3d> first;
-  double extent_m = 0.0;
-  for (const core::StampedPose& pose : gt) {
-    if (pose.t_ns < frames.front().t_ns || pose.t_ns > frames.back().t_ns) continue;
-    if (!first) first = pose.T_world_body.translation();
-    extent_m = std::max(extent_m, (pose.T_world_body.translation() - *first).norm());
-  }
-  return extent_m < kMinExtentM ? core::AlignmentMode::kOrigin : core::AlignmentMode::kSE3;
-}
-
 // The tables held to perch info's limits before anything runs (throws InputError); what
 // is skipped is printed.
 core::EurocSummary CheckDataset(const core::EurocDataset& dataset) {

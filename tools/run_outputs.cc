@@ -1,5 +1,7 @@
 #include "tools/run_outputs.h"
 
+#include <algorithm>
+#include <optional>
 #include <sstream>
 #include <system_error>
 
@@ -48,6 +50,18 @@ std::string KeyframeStatesCsv(const std::map<int64_t, backend::KeyframeState>& s
     out << '\n';
   }
   return out.str();
+}
+
+core::AlignmentMode AlignmentFor(const core::Trajectory& gt, const core::Trajectory& estimate) {
+  constexpr double kMinExtentM = 1.0;
+  std::optional<Eigen::Vector3d> first;
+  double extent_m = 0.0;
+  for (const core::StampedPose& pose : gt) {
+    if (pose.t_ns < estimate.front().t_ns || pose.t_ns > estimate.back().t_ns) continue;
+    if (!first) first = pose.T_world_body.translation();
+    extent_m = std::max(extent_m, (pose.T_world_body.translation() - *first).norm());
+  }
+  return extent_m < kMinExtentM ? core::AlignmentMode::kOrigin : core::AlignmentMode::kSE3;
 }
 
 Json TimingJson(const StageTimings& timings) {

@@ -12,6 +12,8 @@
 #include "backend/health.h"
 #include "backend/states.h"
 #include "core/se3.h"
+#include "core/trajectory.h"
+#include "core/trajectory_alignment.h"
 #include "tools/stage_timings.h"
 
 namespace perch::tools {
@@ -25,6 +27,10 @@ void PrepareOutputFolder(const std::filesystem::path& dir, bool force,
 // clock, as the trajectories; tools/pipeline.h).
 std::string KeyframeStatesCsv(const std::map<int64_t, backend::KeyframeState>& states,
                               int64_t time_offset_ns);
+
+// SE(3) alignment, unless the ground truth barely moves (under 1 m) while `estimate` spans:
+// then Umeyama's rotation would be fitted to noise, and the first poses are aligned instead.
+core::AlignmentMode AlignmentFor(const core::Trajectory& gt, const core::Trajectory& estimate);
 
 nlohmann::json TimingJson(const StageTimings& timings);
 nlohmann::json HealthJson(const backend::HealthCounters& health);

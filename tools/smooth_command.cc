@@ -205,9 +205,12 @@ std::string GroundTruthPath(const SmoothOptions& options, const RecordedMeasurem
   return path;
 }
 
-Json Evaluate(const std::string& gt_path, const fs::path& out) {
+// Aligned as perch run aligns (AlignmentFor), so both report the same ATE.
+Json Evaluate(const std::string& gt_path, const core::Trajectory& gt,
+              const core::Trajectory& keyframes, const fs::path& out) {
   EvalOptions eval;
   eval.gt_path = gt_path;
+  eval.align = AlignmentFor(gt, keyframes);
   eval.est_paths = {(out / "trajectory_keyframes.tum").string()};
   eval.labels = {"keyframes"};
   eval.rpe.delta = 1.0;
@@ -267,7 +270,8 @@ int RunSmooth(const SmoothOptions& options) {
     throw core::DegenerateInputError(options.run_dir + ": the run recorded no keyframes");
   }
   const std::string gt_path = GroundTruthPath(options, recorded);
-  if (!gt_path.empty()) core::ReadTrajectory(gt_path, {});  // input errors before any output
+  core::Trajectory gt;  // read before any output, so that its errors come first
+  if (!gt_path.empty()) gt = core::ReadTrajectory(gt_path, {}).poses;
   const fs::path out(options.out_dir);
   PrepareOutputFolder(out, options.force, kOutputs);
 
@@ -303,7 +307,7 @@ int RunSmooth(const SmoothOptions& options) {
                  {"smooth_s", smooth_s},
                  {"pose_graph", WritePoseGraph(smoothed, recorded, options, out)},
                  {"metrics", Json::object()}};
-  if (!gt_path.empty()) report["metrics"] = Evaluate(gt_path, out);
+  if (!gt_path.empty()) report["metrics"] = Evaluate(gt_path, gt, keyframes, out);
   report["wall_s"] = SecondsSince(start);
   core::WriteFileAtomic(out / "report.json", report.dump(2) + "\n");
   const std::string text = ReportText(report);
