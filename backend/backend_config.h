@@ -5,6 +5,7 @@
 // (see core/config.h); configs/vo.yaml, vio.yaml and imu_only.yaml are the shipped
 // pipelines.
 
+#include <array>
 #include <string>
 
 #include "core/config.h"
@@ -160,6 +161,17 @@ struct TimeOffsetConfig {
   }
   void Validate() const;
 };
+
+// Where a factor came from: one source per measurement kind (and per producer of relative
+// poses), each with its config section below; switching one off is an ablation. Reports name
+// them by FactorSourceName.
+enum class FactorSource { kVisual, kImu, kIcp, kPrior, kMarginalization };
+constexpr int kNumFactorSources = 5;
+inline constexpr std::array<const char*, kNumFactorSources> kFactorSourceNames = {
+    "visual", "imu", "icp", "prior", "marginalization"};
+inline const char* FactorSourceName(FactorSource source) {
+  return kFactorSourceNames[static_cast<int>(source)];
+}
 
 struct FactorsConfig {
   VisualFactorConfig visual;

@@ -9,22 +9,6 @@
 
 namespace perch::backend {
 
-const char* FactorSourceName(FactorSource source) {
-  switch (source) {
-    case FactorSource::kVisual:
-      return "visual";
-    case FactorSource::kImu:
-      return "imu";
-    case FactorSource::kIcp:
-      return "icp";
-    case FactorSource::kPrior:
-      return "prior";
-    case FactorSource::kMarginalization:
-      return "marginalization";
-  }
-  return "unknown";
-}
-
 int FactorCounts::Total() const {
   int total = 0;
   for (int c : count) total += c;

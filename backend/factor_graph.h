@@ -2,9 +2,9 @@
 // The factor graph: owns the ceres::Problem, attaches the pose manifold to pose blocks,
 // tags every factor with the frontend it came from, and applies first-estimate Jacobians.
 //
-// Sources ("visual", "imu", "icp", "prior", "marginalization") are counted, and a source
-// can be switched off (an ablation): its factors are removed and later ones are not
-// added. Switching it on again only affects factors added afterwards.
+// Factors are counted by source (backend/backend_config.h), and a source can be switched off (an
+// ablation): its factors are removed and later ones are not added. Switching it on again only
+// affects factors added afterwards.
 //
 // First-estimate Jacobians (factors/fej_cost_function.h): FreezeLinearizationPoint copies a
 // block's current value; from then on every factor touching the block, existing or new,
@@ -30,14 +30,10 @@
 #include <unordered_map>
 #include <vector>
 
+#include "backend/backend_config.h"
 #include "factors/fej_cost_function.h"
 
 namespace perch::backend {
-
-enum class FactorSource { kVisual, kImu, kIcp, kPrior, kMarginalization };
-constexpr int kNumFactorSources = 5;
-
-const char* FactorSourceName(FactorSource source);
 
 // Number of factors per source, indexed by static_cast<int>(FactorSource).
 struct FactorCounts {

@@ -3,6 +3,8 @@
 // fallbacks they caused. Reports show them; tests assert them.
 
 #include <cstdint>
+#include <map>
+#include <string>
 
 namespace perch::backend {
 
@@ -19,16 +21,17 @@ struct HealthCounters {
   int64_t unknown_landmark_observations = 0;  // landmark never declared or already retired
   int64_t rejected_new_landmarks = 0;         // non-finite position or duplicate id
   int64_t rejected_imu_segments = 0;          // unusable samples or times not matching
-  int64_t rejected_relative_poses = 0;        // unknown keyframe, bad information
   // Normal operation.
   int64_t imu_reintegrations = 0;
-  int64_t fixed_from_relative_poses = 0;  // loop closures to keyframes out of the window
   int64_t marginalizations = 0;
   int64_t redeclared_landmarks = 0;  // long tracks continued past their anchor's removal
   int64_t marginalization_failed_residuals = 0;  // residuals that did not evaluate, left out
+  // Counters of the pose-constraint kinds (backend/pose_constraints.h), by name; each
+  // builder declares its own at 0.
+  std::map<std::string, int64_t> pose_constraints;
 
   // Calls visit(name, value) for every counter, for reports: a new counter is listed here
-  // only.
+  // only (or declared by its builder).
   template <class Visitor>
   void Visit(Visitor&& visit) const {
     visit("keyframes_added", keyframes_added);
@@ -41,12 +44,11 @@ struct HealthCounters {
     visit("unknown_landmark_observations", unknown_landmark_observations);
     visit("rejected_new_landmarks", rejected_new_landmarks);
     visit("rejected_imu_segments", rejected_imu_segments);
-    visit("rejected_relative_poses", rejected_relative_poses);
     visit("imu_reintegrations", imu_reintegrations);
-    visit("fixed_from_relative_poses", fixed_from_relative_poses);
     visit("marginalizations", marginalizations);
     visit("redeclared_landmarks", redeclared_landmarks);
     visit("marginalization_failed_residuals", marginalization_failed_residuals);
+    for (const auto& [name, value] : pose_constraints) visit(name.c_str(), value);
   }
 };
 

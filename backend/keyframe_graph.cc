@@ -16,7 +16,6 @@
 #include "factors/imu_factor.h"
 #include "factors/marginalization.h"
 #include "factors/prior_factors.h"
-#include "factors/relative_pose_factor.h"
 #include "factors/robust_loss.h"
 
 namespace perch::backend {
@@ -30,10 +29,6 @@ bool AllFinite(const Container& values) {
     if (!std::isfinite(value)) return false;
   }
   return true;
-}
-
-bool IsFinitePose(const core::SE3d& T) {
-  return T.translation().allFinite() && T.quaternion().coeffs().allFinite();
 }
 
 std::string Format(double value) {
@@ -96,17 +91,17 @@ std::unique_ptr<factors::MarginalizationPrior> AnchorAtFrozenValues(
 }  // namespace
 
 KeyframeGraph::KeyframeGraph(const BackendConfig& config, const core::StereoRigCalibration& rig)
-    : config_(config), rig_(rig) {
+    : config_(config),
+      rig_(rig),
+      poses_(this),
+      landmarks_(config.factors.visual, rig, &poses_, &graph_, &counters_) {
   config_.Validate();
   time_offset_[0] = config_.factors.time_offset.initial_s;
-  if (config_.factors.visual.enabled) {
-    cameras_.reserve(2);  // factors keep pointers into it
-    cameras_.emplace_back(rig.left);
-    if (rig.right.width > 0) cameras_.emplace_back(rig.right);
-  }
   graph_.SetSourceEnabled(FactorSource::kVisual, config_.factors.visual.enabled);
   graph_.SetSourceEnabled(FactorSource::kImu, config_.factors.imu.enabled);
-  graph_.SetSourceEnabled(FactorSource::kIcp, config_.factors.icp.enabled);
+  for (const PoseConstraintKind& kind : PoseConstraintKinds()) {
+    pose_constraints_.push_back(kind.make(config_.factors, &graph_, &counters_));
+  }
 }
 
 Rejection KeyframeGraph::AddKeyframe(const KeyframeInput& input,
@@ -128,11 +123,8 @@ Rejection KeyframeGraph::AddKeyframe(const KeyframeInput& input,
   keyframe.imu_time_offset_s = core::NsToSeconds(input.imu_time_offset_ns);
   if (imu_factor != nullptr) AddImuFactor(previous, &keyframe, std::move(imu_factor));
   AddPriors(&keyframe, previous == nullptr);
-  if (config_.factors.visual.enabled) {
-    AddNewLandmarks(input, &keyframe);
-    AddObservations(input, &keyframe);
-  }
-  AddRelativePoses(input);
+  landmarks_.AddKeyframe(input);
+  for (const auto& builder : pose_constraints_) builder->AddFactors(input, poses_, &graph_);
   ++counters_.keyframes_added;
   return {};
 }
@@ -174,7 +166,7 @@ KeyframeState KeyframeGraph::InitialState(const KeyframeInput& input,
     state.SetPose(predicted.T_world_body);
     state.SetVelocity(predicted.v_world);
   }
-  if (input.T_world_body_guess.has_value() && IsFinitePose(*input.T_world_body_guess)) {
+  if (input.T_world_body_guess.has_value() && input.T_world_body_guess->allFinite()) {
     state.SetPose(*input.T_world_body_guess);
   }
   return state;
@@ -248,178 +240,6 @@ void KeyframeGraph::AddImuFactor(KeyframeRecord* previous, KeyframeRecord* keyfr
                                           MakeLossPtr(config_.factors.imu.loss), blocks);
 }
 
-void KeyframeGraph::AddNewLandmarks(const KeyframeInput& input, KeyframeRecord* keyframe) {
-  for (const core::NewLandmark& new_landmark : input.new_landmarks) {
-    if (!new_landmark.p_world_initial.allFinite() || landmarks_.count(new_landmark.id) > 0) {
-      ++counters_.rejected_new_landmarks;
-      continue;
-    }
-    LandmarkRecord& landmark = landmarks_[new_landmark.id];
-    landmark.state.id = new_landmark.id;
-    landmark.state.anchor_t_ns = input.t_ns;
-    Eigen::Map<Eigen::Vector3d>(landmark.state.p_world.data()) = new_landmark.p_world_initial;
-    keyframe->anchored.push_back(new_landmark.id);
-  }
-}
-
-bool KeyframeGraph::ValidObservation(const core::FeatureObservation& observation) const {
-  return observation.camera_index >= 0 &&
-         observation.camera_index < static_cast<int>(cameras_.size()) &&
-         observation.uv_px.allFinite() && std::isfinite(observation.sigma_px) &&
-         observation.sigma_px > 0.0;
-}
-
-void KeyframeGraph::AddObservations(const KeyframeInput& input, KeyframeRecord* keyframe) {
-  const std::vector<core::FeatureObservation>& observations = input.observations.observations;
-  if (input.observations.t_ns != input.t_ns) {
-    counters_.rejected_observations += static_cast<int64_t>(observations.size());
-    return;
-  }
-  std::map<uint64_t, LandmarkObservation> by_landmark;  // ordered: deterministic factors
-  for (const core::FeatureObservation& observation : observations) {
-    if (!ValidObservation(observation)) {
-      ++counters_.rejected_observations;
-      continue;
-    }
-    if (landmarks_.count(observation.landmark_id) == 0 &&
-        !RedeclareLandmark(observation.landmark_id, keyframe)) {
-      ++counters_.unknown_landmark_observations;
-      continue;
-    }
-    LandmarkObservation& entry = by_landmark[observation.landmark_id];
-    const int camera = observation.camera_index;
-    if (entry.seen[camera]) {
-      ++counters_.rejected_observations;
-      continue;
-    }
-    entry.t_ns = input.t_ns;
-    entry.seen[camera] = true;
-    entry.uv_px[camera] = observation.uv_px;
-    entry.sigma_px[camera] = observation.sigma_px * config_.factors.visual.pixel_sigma_scale;
-  }
-  for (auto& [id, observation] : by_landmark) {
-    LandmarkRecord& landmark = landmarks_.at(id);
-    landmark.observations.push_back(observation);
-    keyframe->observed.push_back(id);
-    SyncLandmark(&landmark);
-  }
-}
-
-void KeyframeGraph::AddRelativePoses(const KeyframeInput& input) {
-  for (const core::RelativePoseMeasurement& measurement : input.relative_poses) {
-    // A loop closure whose `from` keyframe left the window holds it at T_world_from.
-    const bool fixed_from =
-        !HasKeyframe(measurement.t_from_ns) && measurement.T_world_from.has_value();
-    if ((!HasKeyframe(measurement.t_from_ns) && !fixed_from) || !HasKeyframe(measurement.t_to_ns) ||
-        measurement.t_from_ns == measurement.t_to_ns || !IsFinitePose(measurement.T_from_to) ||
-        !measurement.information.allFinite() ||
-        (fixed_from && !IsFinitePose(*measurement.T_world_from))) {
-      ++counters_.rejected_relative_poses;
-      continue;
-    }
-    const core::Matrix6d information =
-        measurement.information * config_.factors.icp.information_scale;
-    std::vector<double*> blocks = {keyframes_.at(measurement.t_to_ns).state.pose.data()};
-    if (!fixed_from) {
-      blocks.insert(blocks.begin(), keyframes_.at(measurement.t_from_ns).state.pose.data());
-    }
-    std::unique_ptr<ceres::CostFunction> cost;
-    try {
-      cost.reset(fixed_from
-                     ? factors::RelativePoseFactor::CreateFromFixed(
-                           *measurement.T_world_from, measurement.T_from_to, information)
-                     : factors::RelativePoseFactor::Create(measurement.T_from_to, information));
-    } catch (const core::DegenerateInputError&) {
-      ++counters_.rejected_relative_poses;
-      continue;
-    }
-    if (fixed_from) ++counters_.fixed_from_relative_poses;
-    graph_.AddFactor(FactorSource::kIcp, std::move(cost), MakeLossPtr(config_.factors.icp.loss),
-                     blocks);
-  }
-}
-
-void KeyframeGraph::SyncLandmark(LandmarkRecord* landmark) {
-  const bool wanted = graph_.IsSourceEnabled(FactorSource::kVisual) &&
-                      static_cast<int>(landmark->observations.size()) >=
-                          config_.factors.visual.min_observing_keyframes;
-  double* block = landmark->state.p_world.data();
-  if (!wanted) {
-    if (!landmark->in_problem) return;
-    graph_.RemoveBlock(block);  // and its factors
-    for (LandmarkObservation& observation : landmark->observations) observation.factor.reset();
-    landmark->in_problem = false;
-    return;
-  }
-  if (!landmark->in_problem) {
-    graph_.AddVectorBlock(block, 3);
-    landmark->in_problem = true;
-  }
-  for (LandmarkObservation& observation : landmark->observations) {
-    if (!observation.factor.has_value()) AddVisualFactor(landmark, &observation);
-  }
-}
-
-// One factor per (landmark, keyframe): a stereo pair is one 4-row residual block, which
-// halves the solver's per-block overhead compared to two mono blocks (measured in
-// tools/bench/backend_bench.cc, even though mixed 2- and 4-row blocks keep Ceres off its
-// fixed-size Schur eliminators).
-void KeyframeGraph::AddVisualFactor(LandmarkRecord* landmark, LandmarkObservation* observation) {
-  std::unique_ptr<ceres::CostFunction> cost;
-  if (observation->seen[0] && observation->seen[1]) {
-    Eigen::Vector4d uv;
-    uv << observation->uv_px[0], observation->uv_px[1];
-    const Eigen::Vector4d inverse_sigmas(
-        1.0 / observation->sigma_px[0], 1.0 / observation->sigma_px[0],
-        1.0 / observation->sigma_px[1], 1.0 / observation->sigma_px[1]);
-    cost = std::make_unique<factors::ReprojectionCostFunction<2>>(
-        std::array<const factors::ReprojectionCamera*, 2>{&cameras_[0], &cameras_[1]}, uv,
-        inverse_sigmas.asDiagonal());
-  } else {
-    const int camera = observation->seen[0] ? 0 : 1;
-    cost = std::make_unique<factors::ReprojectionCostFunction<1>>(
-        std::array<const factors::ReprojectionCamera*, 1>{&cameras_[camera]},
-        observation->uv_px[camera], Eigen::Matrix2d::Identity() / observation->sigma_px[camera]);
-  }
-  observation->factor = graph_.AddFactor(
-      FactorSource::kVisual, std::move(cost), MakeLossPtr(config_.factors.visual.loss),
-      {keyframes_.at(observation->t_ns).state.pose.data(), landmark->state.p_world.data()});
-}
-
-void KeyframeGraph::RemoveObservation(LandmarkRecord* landmark, int64_t t_ns) {
-  auto& observations = landmark->observations;
-  for (auto it = observations.begin(); it != observations.end(); ++it) {
-    if (it->t_ns != t_ns) continue;
-    if (it->factor.has_value()) graph_.RemoveFactor(*it->factor);
-    observations.erase(it);
-    return;
-  }
-}
-
-void KeyframeGraph::RetireLandmark(const LandmarkRecord& landmark) {
-  retired_[landmark.state.id] = {landmark.state.p_world, removals_};
-}
-
-bool KeyframeGraph::RedeclareLandmark(uint64_t id, KeyframeRecord* keyframe) {
-  const auto retired = retired_.find(id);
-  if (retired == retired_.end()) return false;
-  LandmarkRecord& landmark = landmarks_[id];
-  landmark.state.id = id;
-  landmark.state.anchor_t_ns = keyframe->state.t_ns;
-  landmark.state.p_world = retired->second.p_world;
-  keyframe->anchored.push_back(id);
-  retired_.erase(retired);
-  ++counters_.redeclared_landmarks;
-  return true;
-}
-
-void KeyframeGraph::EraseLandmark(uint64_t id) {
-  auto it = landmarks_.find(id);
-  if (it == landmarks_.end()) return;
-  if (it->second.in_problem) graph_.RemoveBlock(it->second.state.p_world.data());
-  landmarks_.erase(it);
-}
-
 std::vector<double*> KeyframeGraph::KeyframeBlocks(int64_t t_ns) {
   KeyframeState& state = keyframes_.at(t_ns).state;
   std::vector<double*> blocks = {state.pose.data()};
@@ -427,14 +247,6 @@ std::vector<double*> KeyframeGraph::KeyframeBlocks(int64_t t_ns) {
     blocks.push_back(state.velocity.data());
     blocks.push_back(state.gyro_bias.data());
     blocks.push_back(state.accel_bias.data());
-  }
-  return blocks;
-}
-
-std::vector<double*> KeyframeGraph::LandmarkBlocks() {
-  std::vector<double*> blocks;
-  for (auto& [id, landmark] : landmarks_) {
-    if (landmark.in_problem) blocks.push_back(landmark.state.p_world.data());
   }
   return blocks;
 }
@@ -448,20 +260,9 @@ KeyframeState KeyframeGraph::RemoveOldestKeyframe(bool marginalize, bool first_e
   auto oldest = keyframes_.begin();
   const int64_t t_ns = oldest->first;
   KeyframeRecord& keyframe = oldest->second;
-  // Observations of landmarks anchored elsewhere are dropped, not marginalized.
-  for (uint64_t id : keyframe.observed) {
-    auto it = landmarks_.find(id);
-    if (it == landmarks_.end() || it->second.state.anchor_t_ns == t_ns) continue;
-    RemoveObservation(&it->second, t_ns);
-    SyncLandmark(&it->second);
-  }
+  const std::vector<double*> anchored = landmarks_.BeginOldestRemoval(t_ns);
   std::vector<double*> marginalized = KeyframeBlocks(t_ns);
-  for (uint64_t id : keyframe.anchored) {
-    auto it = landmarks_.find(id);
-    if (it != landmarks_.end() && it->second.in_problem) {
-      marginalized.push_back(it->second.state.p_world.data());
-    }
-  }
+  marginalized.insert(marginalized.end(), anchored.begin(), anchored.end());
   factors::MarginalizationResult result;
   if (marginalize) {
     result = factors::Marginalize(graph_.problem(), marginalized);
@@ -469,15 +270,7 @@ KeyframeState KeyframeGraph::RemoveOldestKeyframe(bool marginalize, bool first_e
     counters_.marginalization_failed_residuals += result.num_failed_residuals;
   }
 
-  ++removals_;
-  for (auto it = retired_.begin(); it != retired_.end();) {
-    it = it->second.removal + kRetiredKeyframes < removals_ ? retired_.erase(it) : std::next(it);
-  }
-  for (uint64_t id : keyframe.anchored) {
-    auto it = landmarks_.find(id);
-    if (it != landmarks_.end()) RetireLandmark(it->second);
-    EraseLandmark(id);
-  }
+  landmarks_.FinishOldestRemoval(t_ns);
   const KeyframeState removed = keyframe.state;
   RemoveKeyframeBlocks(&keyframe);
   keyframes_.erase(oldest);
@@ -505,20 +298,14 @@ void KeyframeGraph::RemoveNewestKeyframe() {
   CHECK(!keyframes_.empty());
   auto newest = std::prev(keyframes_.end());
   KeyframeRecord& keyframe = newest->second;
-  for (uint64_t id : keyframe.anchored) EraseLandmark(id);
-  for (uint64_t id : keyframe.observed) {
-    auto it = landmarks_.find(id);
-    if (it == landmarks_.end()) continue;
-    RemoveObservation(&it->second, keyframe.state.t_ns);
-    SyncLandmark(&it->second);
-  }
+  landmarks_.RemoveNewest(keyframe.state.t_ns);
   RemoveKeyframeBlocks(&keyframe);
   keyframes_.erase(newest);
 }
 
 Rejection KeyframeGraph::SolveAndCheck(const SolverConfig& solver, SolveSummary* summary) {
   *summary = solver.type == SolverType::kWindowSchur
-                 ? SolveWindow(&graph_.problem(), LandmarkBlocks(),
+                 ? SolveWindow(&graph_.problem(), landmarks_.Blocks(),
                                {solver.max_iterations, solver.function_tolerance,
                                 solver.initial_trust_region_radius})
                  : SolveWithCeres(solver);
@@ -548,7 +335,7 @@ SolveSummary KeyframeGraph::SolveWithCeres(const SolverConfig& solver) {
   // differently.
   const bool schur = options.linear_solver_type == ceres::DENSE_SCHUR ||
                      options.linear_solver_type == ceres::SPARSE_SCHUR;
-  if (schur && NumLandmarkStates() == 0) {
+  if (schur && landmarks_.NumStates() == 0) {
     // Nothing worth eliminating (IMU-only): the normal equations are as small.
     options.linear_solver_type = options.linear_solver_type == ceres::DENSE_SCHUR
                                      ? ceres::DENSE_NORMAL_CHOLESKY
@@ -597,11 +384,9 @@ Rejection KeyframeGraph::CheckStates() {
                                               std::to_string(t_ns) + " ns"};
     }
   }
-  for (const auto& [id, landmark] : landmarks_) {
-    if (!AllFinite(landmark.state.p_world)) {
-      ++counters_.non_finite_states;
-      return {RejectionKind::kNonFiniteState, "non-finite landmark " + std::to_string(id)};
-    }
+  if (const std::optional<uint64_t> id = landmarks_.FirstNonFinite()) {
+    ++counters_.non_finite_states;
+    return {RejectionKind::kNonFiniteState, "non-finite landmark " + std::to_string(*id)};
   }
   return {};
 }
@@ -639,7 +424,7 @@ KeyframeGraph::Snapshot KeyframeGraph::TakeSnapshot() {
     save(s.gyro_bias.data(), 3);
     save(s.accel_bias.data(), 3);
   }
-  for (auto& [id, landmark] : landmarks_) save(landmark.state.p_world.data(), 3);
+  for (double* landmark : landmarks_.AllBlocks()) save(landmark, 3);
   save(time_offset_.data(), 1);
   return snapshot;
 }
@@ -685,12 +470,7 @@ std::optional<factors::Matrix9d> KeyframeGraph::StateCovariance(int64_t t_ns) {
 void KeyframeGraph::SetSourceEnabled(FactorSource source, bool enabled) {
   graph_.SetSourceEnabled(source, enabled);
   if (enabled) return;
-  if (source == FactorSource::kVisual) {
-    for (auto& [id, landmark] : landmarks_) {
-      for (LandmarkObservation& observation : landmark.observations) observation.factor.reset();
-      SyncLandmark(&landmark);
-    }
-  }
+  if (source == FactorSource::kVisual) landmarks_.SourceDisabled();
   if (source == FactorSource::kImu) {
     for (auto& [t_ns, keyframe] : keyframes_) keyframe.imu_factor.reset();
   }
@@ -701,20 +481,6 @@ std::vector<KeyframeState> KeyframeGraph::Keyframes() const {
   states.reserve(keyframes_.size());
   for (const auto& [t_ns, keyframe] : keyframes_) states.push_back(keyframe.state);
   return states;
-}
-
-std::vector<LandmarkState> KeyframeGraph::Landmarks() const {
-  std::vector<LandmarkState> states;
-  for (const auto& [id, landmark] : landmarks_) {
-    if (landmark.in_problem) states.push_back(landmark.state);
-  }
-  return states;
-}
-
-size_t KeyframeGraph::NumLandmarkStates() const {
-  size_t count = 0;
-  for (const auto& [id, landmark] : landmarks_) count += landmark.in_problem ? 1 : 0;
-  return count;
 }
 
 }  // namespace perch::backend

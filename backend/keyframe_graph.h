@@ -8,29 +8,18 @@
 //   (the first, or after a rejected segment) gets the velocity and bias priors instead.
 // - Priors (factors.priors): on the first keyframe, the pose prior (the gauge) and the
 //   velocity and bias priors.
-// - Visual: one reprojection factor per (landmark, keyframe), stereo when both cameras
-//   saw it (factors::ReprojectionCostFunction, factors/reprojection_factor.h, with analytic
-//   Jacobians). A landmark becomes a state once
-//   visual.min_observing_keyframes keyframes see it (its earlier observations then get their
-//   factors too), and stops being one when removals bring it below.
+// - Visual: landmark states and reprojection factors (backend/landmark_factors.h).
 // - Time offset (factors.time_offset.enabled): one 1-double block td shared by all IMU
 //   factors (their 9th block), with a prior at the first keyframe; the segments must span
 //   [previous t - td0, t - td0] for the td0 the input says they were cut with.
-// - Relative poses: one factor per measurement between two keyframes in the graph, with the
-//   relative-pose config (factors.icp) whatever its producer; counted as source "icp".
+// - Pose constraints (relative poses, backend/pose_constraints.h): each registered kind's
+//   builder adds its factors, after all the others.
 // Bad inputs are rejected one by one and counted (HealthCounters); they never throw.
 //
 // Removing a keyframe (RemoveOldestKeyframe) either marginalizes it with the landmarks it
 // anchors into a prior (VINS-Mono style; its observations of other landmarks are dropped,
 // since folding them in would need those landmarks marginalized too and would densify the
 // prior), or drops its factors (and holds the new oldest pose constant as the gauge).
-// A landmark leaves with its anchor keyframe. If the next keyframes still observe its id
-// (a long track), it is re-declared: a new landmark state under the same id, anchored at
-// the first keyframe that observes it again and started from the retired estimate (counted
-// as redeclared_landmarks). The old observations stay in the prior, the new ones are new
-// information, so nothing is counted twice. An id not observed again within
-// kRetiredKeyframes removals is forgotten; later observations of it count as
-// unknown_landmark_observations.
 
 #include <Eigen/Core>
 #include <array>
@@ -38,19 +27,19 @@
 #include <memory>
 #include <optional>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "backend/backend_config.h"
 #include "backend/factor_graph.h"
 #include "backend/health.h"
 #include "backend/keyframe_input.h"
+#include "backend/landmark_factors.h"
+#include "backend/pose_constraints.h"
 #include "backend/rejection.h"
 #include "backend/states.h"
 #include "backend/window_solver.h"
 #include "core/calibration.h"
 #include "factors/imu_preintegration.h"
-#include "factors/reprojection_factor.h"
 
 namespace perch::backend {
 
@@ -98,8 +87,8 @@ class KeyframeGraph {
   const KeyframeState& Oldest() const { return keyframes_.begin()->second.state; }
   std::vector<KeyframeState> Keyframes() const;
   // Landmarks that are states of the problem, by id.
-  std::vector<LandmarkState> Landmarks() const;
-  size_t NumLandmarkStates() const;
+  std::vector<LandmarkState> Landmarks() const { return landmarks_.States(); }
+  size_t NumLandmarkStates() const { return landmarks_.NumStates(); }
 
   // Ablation at run time: switching a source off removes its factors (landmarks leave the
   // problem with their visual factors); switching it on affects later measurements (a
@@ -119,20 +108,20 @@ class KeyframeGraph {
   // The state blocks of a keyframe in the problem (pose first).
   std::vector<double*> KeyframeBlocks(int64_t t_ns);
   // Blocks of landmarks that are states of the problem.
-  std::vector<double*> LandmarkBlocks();
+  std::vector<double*> LandmarkBlocks() { return landmarks_.Blocks(); }
 
  private:
-  struct LandmarkObservation {
-    int64_t t_ns = 0;
-    std::array<bool, 2> seen{false, false};  // by camera 0 / 1
-    std::array<Eigen::Vector2d, 2> uv_px{Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
-    std::array<double, 2> sigma_px{1.0, 1.0};
-    std::optional<FactorId> factor;  // none while the landmark is not in the problem
-  };
-  struct LandmarkRecord {
-    LandmarkState state;
-    std::vector<LandmarkObservation> observations;  // at most one per keyframe
-    bool in_problem = false;
+  // The keyframe poses, as the pose-constraint builders see them.
+  class PoseLookup : public PoseBlocks {
+   public:
+    explicit PoseLookup(KeyframeGraph* graph) : graph_(graph) {}
+    double* Find(int64_t t_ns) override {
+      const auto it = graph_->keyframes_.find(t_ns);
+      return it == graph_->keyframes_.end() ? nullptr : it->second.state.pose.data();
+    }
+
+   private:
+    KeyframeGraph* graph_;
   };
   struct KeyframeRecord {
     KeyframeState state;
@@ -140,8 +129,6 @@ class KeyframeGraph {
     std::unique_ptr<factors::ImuPreintegration> imu;
     double imu_time_offset_s = 0.0;  // td0 the segment was cut with
     std::optional<FactorId> imu_factor;
-    std::vector<uint64_t> observed;  // landmarks observed here
-    std::vector<uint64_t> anchored;  // landmarks introduced here
   };
 
   // The segment's preintegration and IMU factor, or nullptr when it cannot link the
@@ -159,20 +146,6 @@ class KeyframeGraph {
   std::unique_ptr<ceres::CostFunction> ImuCost(const factors::ImuPreintegration& imu,
                                                double time_offset_s) const;
   void AddTimeOffsetBlock();
-  void AddNewLandmarks(const KeyframeInput& input, KeyframeRecord* keyframe);
-  void AddObservations(const KeyframeInput& input, KeyframeRecord* keyframe);
-  void AddRelativePoses(const KeyframeInput& input);
-  bool ValidObservation(const core::FeatureObservation& observation) const;
-
-  // Brings a landmark's problem membership and factors in line with its observations.
-  void SyncLandmark(LandmarkRecord* landmark);
-  void AddVisualFactor(LandmarkRecord* landmark, LandmarkObservation* observation);
-  void RemoveObservation(LandmarkRecord* landmark, int64_t t_ns);
-  void EraseLandmark(uint64_t id);
-  // Remembers a landmark leaving with its anchor, so that a continuing track re-declares it.
-  void RetireLandmark(const LandmarkRecord& landmark);
-  // Re-declares a retired landmark anchored at `keyframe`; false if `id` is not retired.
-  bool RedeclareLandmark(uint64_t id, KeyframeRecord* keyframe);
   void RemoveKeyframeBlocks(KeyframeRecord* keyframe);
 
   Rejection CheckStates();
@@ -180,19 +153,12 @@ class KeyframeGraph {
 
   BackendConfig config_;
   core::StereoRigCalibration rig_;
-  std::vector<factors::ReprojectionCamera> cameras_;  // before graph_: the factors point at them
+  PoseLookup poses_;
+  HealthCounters counters_;
+  LandmarkFactors landmarks_;  // before graph_: the factors point at its cameras
   FactorGraph graph_;
   std::map<int64_t, KeyframeRecord> keyframes_;  // map nodes: stable state addresses
-  std::map<uint64_t, LandmarkRecord> landmarks_;
-  // Landmarks that left with their anchor: last estimate and the removal that retired them.
-  struct RetiredLandmark {
-    std::array<double, 3> p_world;
-    int64_t removal = 0;
-  };
-  static constexpr int64_t kRetiredKeyframes = 3;
-  std::unordered_map<uint64_t, RetiredLandmark> retired_;
-  int64_t removals_ = 0;
-  HealthCounters counters_;
+  std::vector<std::unique_ptr<PoseConstraintBuilder>> pose_constraints_;  // registration order
   std::array<double, 1> time_offset_{};  // td [s]; a state once the first keyframe is added
   bool time_offset_in_problem_ = false;
 };

@@ -5,12 +5,16 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <optional>
-#include <string>
 #include <vector>
 
 #include "core/se3.h"
 
 namespace perch::core {
+
+// Who made a measurement: selects its config section and factor source in the backend
+// (backend/backend_config.h) and names it in reports. Stored as a byte in recordings.
+enum class Producer : uint8_t { kIcp = 0 };
+constexpr int kNumProducers = 1;
 
 // A relative motion between two keyframes (ICP alignment, visual odometry, loop closure).
 // T_from_to ~ T_world_from^-1 * T_world_to. Its error is a right perturbation in the `to`
@@ -23,10 +27,11 @@ struct RelativePoseMeasurement {
   int64_t t_to_ns = 0;
   SE3d T_from_to;
   Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Zero();
-  std::string source;  // producer name for reports, e.g. "icp"
-  // A loop closure to a keyframe that may have left the sliding window: the pose of
-  // `from` the measurement was made against. A backend that no longer estimates `from`
-  // holds it there; one that does (the batch smoother) ignores this.
+  Producer producer = Producer::kIcp;
+  // A loop closure to a keyframe that may have left the sliding window. It carries the
+  // pose of `from` the measurement was made against (required): a backend that no longer
+  // estimates `from` holds it there; one that does (the batch smoother) ignores it.
+  bool loop_closure = false;
   std::optional<SE3d> T_world_from;
 };
 

@@ -27,6 +27,7 @@ class SE3d {
   const Eigen::Vector3d& translation() const { return t_; }
   Eigen::Vector3d& translation() { return t_; }
   void setQuaternion(const Eigen::Quaterniond& q) { q_ = q.normalized(); }
+  bool allFinite() const { return q_.coeffs().allFinite() && t_.allFinite(); }
 
   Eigen::Matrix4d matrix() const {
     Eigen::Matrix4d T = Eigen::Matrix4d::Identity();

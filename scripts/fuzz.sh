@@ -46,7 +46,7 @@ printf '# t x y z qx qy qz qw\n1.0 0 0 0 0 0 0 1\n1.05 0.1 0 0 0 0 0.0499792 0.9
 
 # Recorded measurements (tools/recorded_measurements.h): an empty file of version 1.
 mkdir -p build-fuzz/seeds/measurements_fuzz
-printf 'perchkfs\001\000\000\000\000\000\000\000' >build-fuzz/seeds/measurements_fuzz/empty.bin
+printf 'perchkfs\002\000\000\000\000\000\000\000' >build-fuzz/seeds/measurements_fuzz/empty.bin
 
 mkdir -p build-fuzz/findings
 for target in "${targets[@]}"; do

@@ -3,11 +3,11 @@
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
-#include <cstring>
-#include <type_traits>
 #include <utility>
 
+#include "backend/pose_constraints.h"
 #include "core/atomic_file.h"
+#include "core/byte_codec.h"
 #include "core/config.h"
 #include "core/error.h"
 #include "factors/pose_manifold.h"
@@ -15,107 +15,19 @@
 namespace perch::tools {
 namespace {
 
-static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
-              "keyframes.bin is little-endian; this writer copies native values");
-
+using core::ByteReader;
+using core::ByteWriter;
 using Json = nlohmann::json;
 namespace fs = std::filesystem;
 
 constexpr char kMagic[8] = {'p', 'e', 'r', 'c', 'h', 'k', 'f', 's'};
 constexpr const char* kFormatName = "perch-measurements";
 
-class ByteWriter {
- public:
-  template <class T>
-  void Put(const T& value) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    bytes_.append(reinterpret_cast<const char*>(&value), sizeof(T));
-  }
-  void PutDoubles(const double* values, size_t n) {
-    for (size_t i = 0; i < n; ++i) Put(values[i]);
-  }
-  void PutPose(const core::SE3d& T) { PutDoubles(factors::PoseToArray(T).data(), 7); }
-  void PutCount(size_t n) { Put(static_cast<uint32_t>(n)); }
-  void PutString(const std::string& s) {
-    Put(static_cast<uint16_t>(s.size()));
-    bytes_.append(s);
-  }
-  std::string Take() { return std::move(bytes_); }
-
- private:
-  std::string bytes_;
-};
-
-class ByteReader {
- public:
-  ByteReader(std::string_view bytes, const std::string& name) : bytes_(bytes), name_(name) {}
-
-  template <class T>
-  T Get() {
-    static_assert(std::is_trivially_copyable_v<T>);
-    Need(sizeof(T));
-    T value;
-    std::memcpy(&value, bytes_.data() + offset_, sizeof(T));
-    offset_ += sizeof(T);
-    return value;
-  }
-  double GetFinite() {
-    const size_t at = offset_;
-    const double value = Get<double>();
-    if (!std::isfinite(value)) Fail(at, "non-finite number");
-    return value;
-  }
-  void GetFinite(double* values, size_t n) {
-    for (size_t i = 0; i < n; ++i) values[i] = GetFinite();
-  }
-  // A pose as 7 doubles [p, q]; the quaternion must be close to unit length.
-  std::array<double, 7> GetPoseArray() {
-    const size_t at = offset_;
-    std::array<double, 7> pose;
-    GetFinite(pose.data(), 7);
-    const double norm = Eigen::Vector4d(pose[3], pose[4], pose[5], pose[6]).norm();
-    if (std::abs(norm - 1.0) > 1e-6) Fail(at, "quaternion of norm " + std::to_string(norm));
-    return pose;
-  }
-  core::SE3d GetPose() { return factors::PoseFromArray(GetPoseArray().data()); }
-  // A count of items of at least `min_item_bytes` each that must fit in what is left.
-  size_t GetCount(size_t min_item_bytes) {
-    const size_t at = offset_;
-    const size_t n = Get<uint32_t>();
-    if (n * min_item_bytes > bytes_.size() - offset_) {
-      Fail(at, "count " + std::to_string(n) + " exceeds the remaining bytes");
-    }
-    return n;
-  }
-  std::string GetString() {
-    const size_t n = Get<uint16_t>();
-    Need(n);
-    std::string s(bytes_.substr(offset_, n));
-    offset_ += n;
-    return s;
-  }
-  bool done() const { return offset_ == bytes_.size(); }
-  size_t offset() const { return offset_; }
-  [[noreturn]] void Fail(size_t at, const std::string& what) const {
-    throw core::InputError(name_ + ": " + what + " at byte " + std::to_string(at));
-  }
-
- private:
-  void Need(size_t n) const {
-    if (n > bytes_.size() - offset_) Fail(offset_, "truncated (" + std::to_string(n) + " bytes)");
-  }
-
-  std::string_view bytes_;
-  std::string name_;
-  size_t offset_ = 0;
-};
-
 // Smallest encodings of the repeated items, for GetCount.
 constexpr size_t kImuSampleBytes = 8 + 6 * 8;
 constexpr size_t kObservationBytes = 8 + 1 + 3 * 8;
 constexpr size_t kNewLandmarkBytes = 8 + 12 * 8;
-constexpr size_t kRelativePoseBytes = 2 * 8 + 7 * 8 + 36 * 8 + 1 + 2;
-constexpr size_t kKeyframeBytes = 8 + 1 + 1 + 8 + 1 + 3 * 4;
+constexpr size_t kKeyframeBytes = 8 + 1 + 1 + 8 + 1 + 2 * 4 + 1;
 
 void PutState(const backend::KeyframeState& s, ByteWriter* w) {
   w->PutDoubles(s.pose.data(), s.pose.size());
@@ -135,15 +47,48 @@ void PutImu(const core::ImuSegment& segment, ByteWriter* w) {
   }
 }
 
+// One section per pose-constraint kind, tagged with its registration index and length,
+// so that adding a kind leaves the earlier sections (and older files) readable.
+void PutPoseConstraints(const backend::KeyframeInput& in, ByteWriter* w) {
+  const auto& kinds = backend::PoseConstraintKinds();
+  w->Put(static_cast<uint8_t>(kinds.size()));
+  for (size_t i = 0; i < kinds.size(); ++i) {
+    ByteWriter section;
+    kinds[i].encode(in, &section);
+    const std::string bytes = section.Take();
+    w->Put(static_cast<uint8_t>(i));
+    w->PutCount(bytes.size());
+    w->PutBytes(bytes);
+  }
+}
+
+void GetPoseConstraints(ByteReader* r, backend::KeyframeInput* in) {
+  const auto& kinds = backend::PoseConstraintKinds();
+  const size_t n = r->Get<uint8_t>();
+  size_t next = 0;  // sections come in registration order, each at most once
+  for (size_t k = 0; k < n; ++k) {
+    const size_t at = r->offset();
+    const size_t index = r->Get<uint8_t>();
+    if (index < next || index >= kinds.size()) {
+      r->Fail(at, "pose-constraint kind " + std::to_string(index) + " (expected " +
+                      std::to_string(next) + " to " + std::to_string(kinds.size() - 1) + ")");
+    }
+    next = index + 1;
+    ByteReader section = r->Section(r->GetCount(1));
+    kinds[index].decode(&section, in);
+    if (!section.done()) section.Fail(section.offset(), "bytes left in the section");
+  }
+}
+
 void PutKeyframe(const RecordedKeyframe& keyframe, ByteWriter* w) {
   const backend::KeyframeInput& in = keyframe.input;
   w->Put(in.t_ns);
-  w->Put(static_cast<uint8_t>(keyframe.estimate.has_value()));
+  w->PutFlag(keyframe.estimate.has_value());
   if (keyframe.estimate) PutState(*keyframe.estimate, w);
-  w->Put(static_cast<uint8_t>(in.T_world_body_guess.has_value()));
+  w->PutFlag(in.T_world_body_guess.has_value());
   if (in.T_world_body_guess) w->PutPose(*in.T_world_body_guess);
   w->Put(in.imu_time_offset_ns);
-  w->Put(static_cast<uint8_t>(in.imu.has_value()));
+  w->PutFlag(in.imu.has_value());
   if (in.imu) PutImu(*in.imu, w);
   w->PutCount(in.observations.observations.size());
   for (const core::FeatureObservation& o : in.observations.observations) {
@@ -158,23 +103,7 @@ void PutKeyframe(const RecordedKeyframe& keyframe, ByteWriter* w) {
     w->PutDoubles(l.p_world_initial.data(), 3);
     w->PutDoubles(l.covariance.data(), 9);
   }
-  w->PutCount(in.relative_poses.size());
-  for (const core::RelativePoseMeasurement& r : in.relative_poses) {
-    w->Put(r.t_from_ns);
-    w->Put(r.t_to_ns);
-    w->PutPose(r.T_from_to);
-    w->PutDoubles(r.information.data(), 36);
-    w->Put(static_cast<uint8_t>(r.T_world_from.has_value()));
-    if (r.T_world_from) w->PutPose(*r.T_world_from);
-    w->PutString(r.source);
-  }
-}
-
-bool GetFlag(ByteReader* r) {
-  const size_t at = r->offset();
-  const uint8_t flag = r->Get<uint8_t>();
-  if (flag > 1) r->Fail(at, "flag " + std::to_string(flag) + " (0 or 1)");
-  return flag == 1;
+  PutPoseConstraints(in, w);
 }
 
 core::ImuSegment GetImu(ByteReader* r) {
@@ -200,7 +129,7 @@ RecordedKeyframe GetKeyframe(ByteReader* r) {
   backend::KeyframeInput& in = keyframe.input;
   in.t_ns = r->Get<int64_t>();
   in.observations.t_ns = in.t_ns;
-  if (GetFlag(r)) {
+  if (r->GetFlag()) {
     backend::KeyframeState& s = keyframe.estimate.emplace();
     s.t_ns = in.t_ns;
     s.pose = r->GetPoseArray();
@@ -208,9 +137,9 @@ RecordedKeyframe GetKeyframe(ByteReader* r) {
     r->GetFinite(s.gyro_bias.data(), 3);
     r->GetFinite(s.accel_bias.data(), 3);
   }
-  if (GetFlag(r)) in.T_world_body_guess = r->GetPose();
+  if (r->GetFlag()) in.T_world_body_guess = r->GetPose();
   in.imu_time_offset_ns = r->Get<int64_t>();
-  if (GetFlag(r)) in.imu = GetImu(r);
+  if (r->GetFlag()) in.imu = GetImu(r);
   in.observations.observations.resize(r->GetCount(kObservationBytes));
   for (core::FeatureObservation& o : in.observations.observations) {
     o.landmark_id = r->Get<uint64_t>();
@@ -226,15 +155,7 @@ RecordedKeyframe GetKeyframe(ByteReader* r) {
     r->GetFinite(l.p_world_initial.data(), 3);
     r->GetFinite(l.covariance.data(), 9);
   }
-  in.relative_poses.resize(r->GetCount(kRelativePoseBytes));
-  for (core::RelativePoseMeasurement& m : in.relative_poses) {
-    m.t_from_ns = r->Get<int64_t>();
-    m.t_to_ns = r->Get<int64_t>();
-    m.T_from_to = r->GetPose();
-    r->GetFinite(m.information.data(), 36);
-    if (GetFlag(r)) m.T_world_from = r->GetPose();
-    m.source = r->GetString();
-  }
+  GetPoseConstraints(r, &in);
   return keyframe;
 }
 

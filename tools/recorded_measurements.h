@@ -2,7 +2,7 @@
 // The keyframe measurement stream of a run: what the frontends gave the backend, recorded
 // once by `perch run` (run.record_measurements) so that `perch smooth` can rebuild the
 // factor graph many ways without re-running the frontends. On disk (docs/measurements.md,
-// format version 1), in RUN_DIR/measurements/:
+// format version 2), in RUN_DIR/measurements/:
 //   manifest.json  format and version, the rig the backend models (the rectified
 //                  cameras), counts, provenance (dataset, config)
 //   keyframes.bin  per accepted keyframe, in time order: its backend input (observations,
@@ -25,7 +25,7 @@
 
 namespace perch::tools {
 
-inline constexpr int kMeasurementsVersion = 1;
+inline constexpr int kMeasurementsVersion = 2;
 
 struct RecordedKeyframe {
   backend::KeyframeInput input;

@@ -104,7 +104,10 @@ IcpResult IcpFrontend::CloseLoop(int64_t t_ns, const std::map<int64_t, core::SE3
     ++taken;
   }
   IcpResult result = AlignTo(target, *candidate, T_world_bi, t_ns, estimate->second, cloud, true);
-  if (result.measurement) result.measurement->T_world_from = T_world_bi;
+  if (result.measurement) {
+    result.measurement->loop_closure = true;
+    result.measurement->T_world_from = T_world_bi;
+  }
   return result;
 }
 
@@ -190,7 +193,7 @@ IcpResult IcpFrontend::AlignTo(const Cloud& target, int64_t t_target_ns,
   m.T_from_to = T_body_cam_ * result.registration.T_target_source * T_body_cam_.inverse();
   m.information =
       Ad_inv.transpose() * result.registration.degeneracy.projected_information * Ad_inv;
-  m.source = "icp";
+  m.producer = core::Producer::kIcp;
   result.measurement = std::move(m);
   return result;
 }

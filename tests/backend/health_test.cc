@@ -77,7 +77,7 @@ TEST(HealthTest, NonFiniteMeasurementsAreRejectedAndCounted) {
   const HealthCounters& counters = smoother.counters();
   EXPECT_EQ(counters.rejected_observations, 2);
   EXPECT_EQ(counters.rejected_imu_segments, 1);
-  EXPECT_EQ(counters.rejected_relative_poses, 1);
+  EXPECT_EQ(counters.pose_constraints.at("rejected_relative_poses"), 1);
   EXPECT_EQ(counters.keyframes_rejected, 0);
   EXPECT_TRUE(AllFinite(smoother.WindowKeyframes()));
   EXPECT_LT(LatestPositionError(smoother, flight), 0.05);
@@ -85,7 +85,7 @@ TEST(HealthTest, NonFiniteMeasurementsAreRejectedAndCounted) {
 
 // A loop closure to a keyframe that left the window holds that keyframe at the pose it
 // came with: a pose shifted by 10 cm (with a strong measurement) pulls the newest keyframe
-// with it; without the pose it is rejected.
+// with it; without the pose, or not flagged as a loop closure, it is rejected.
 TEST(HealthTest, LoopClosureToAMarginalizedKeyframeHoldsItFixed) {
   test::SyntheticVio flight = MakeFlight();
   ASSERT_GT(flight.inputs.size(), 10u);
@@ -97,12 +97,14 @@ TEST(HealthTest, LoopClosureToAMarginalizedKeyframeHoldsItFixed) {
   loop.t_to_ns = to.t_ns;
   loop.T_from_to = from.T_world_body().inverse() * to.T_world_body();
   loop.information = 1e6 * core::Matrix6d::Identity();
-  loop.source = "icp";
+  loop.loop_closure = true;
   const Eigen::Vector3d shift(0.1, 0.0, 0.0);
   loop.T_world_from =
       core::SE3d(from.T_world_body().quaternion(), from.T_world_body().translation() + shift);
   flight.inputs[last].relative_poses.push_back(loop);
   loop.T_world_from.reset();
+  flight.inputs[last].relative_poses.push_back(loop);  // no T_world_from: rejected
+  loop.loop_closure = false;
   flight.inputs[last].relative_poses.push_back(loop);  // `from` left the window: rejected
   BackendConfig config = WindowConfig();
   config.factors.icp.loss.type = factors::RobustLossType::kNone;  // trust it fully
@@ -111,8 +113,8 @@ TEST(HealthTest, LoopClosureToAMarginalizedKeyframeHoldsItFixed) {
   for (const KeyframeInput& input : flight.inputs) {
     EXPECT_TRUE(smoother.AddKeyframe(input).accepted);
   }
-  EXPECT_EQ(smoother.counters().fixed_from_relative_poses, 1);
-  EXPECT_EQ(smoother.counters().rejected_relative_poses, 1);
+  EXPECT_EQ(smoother.counters().pose_constraints.at("fixed_from_relative_poses"), 1);
+  EXPECT_EQ(smoother.counters().pose_constraints.at("rejected_relative_poses"), 2);
   const Eigen::Vector3d error =
       smoother.Latest().T_world_body().translation() - to.T_world_body().translation();
   EXPECT_NEAR(error.x(), shift.x(), 0.01) << error.transpose();
@@ -182,8 +184,10 @@ TEST(HealthTest, VisitListsEveryCounterOnce) {
     EXPECT_TRUE(names.insert(name).second) << name;
     if (std::string(name) == "marginalizations") marginalizations = value;
   });
-  // Every field is an int64_t counter: a field left out of Visit shows in the size.
-  EXPECT_EQ(names.size() * sizeof(int64_t), sizeof(HealthCounters));
+  // Every field but the map of named counters is an int64_t counter: a field left out of
+  // Visit shows in the size.
+  EXPECT_EQ(names.size() * sizeof(int64_t) + sizeof(counters.pose_constraints),
+            sizeof(HealthCounters));
   EXPECT_EQ(marginalizations, 3);
 }
 

@@ -98,7 +98,8 @@ TEST(IcpFrontendTest, StructuredGroundGivesTheTrueBodyRelativePoseWithFullInform
   const core::RelativePoseMeasurement& m = *result.measurement;
   EXPECT_EQ(m.t_from_ns, kT0);
   EXPECT_EQ(m.t_to_ns, kT1);
-  EXPECT_EQ(m.source, "icp");
+  EXPECT_EQ(m.producer, core::Producer::kIcp);
+  EXPECT_FALSE(m.loop_closure);
   const core::SE3d truth = f.T_world_b0.inverse() * f.T_world_b1;
   // The guess is 4 cm and 0.8 deg off; 0.1 m voxel centroids on curved ground limit the
   // accuracy to a few mm (0.03 m voxels reach 3 mm).
@@ -260,6 +261,7 @@ TEST(IcpFrontendTest, LoopClosureOverTexturedGroundRecoversTheDrift) {
   const core::RelativePoseMeasurement& m = *loop.measurement;
   EXPECT_EQ(m.t_from_ns, kT0);
   EXPECT_EQ(m.t_to_ns, t1);
+  EXPECT_TRUE(m.loop_closure);
   ASSERT_TRUE(m.T_world_from.has_value());
   EXPECT_LT((m.T_world_from->translation() - T_world_b0.translation()).norm(), 1e-9);
   const core::SE3d T_b0_b1 = T_world_b0.inverse() * T_world_b1;

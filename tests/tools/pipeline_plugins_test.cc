@@ -76,7 +76,6 @@ class FakeProducer final : public frontend::MeasurementProducer {
       m.t_to_ns = keyframe.t_ns;
       m.T_from_to = TruePose(*previous_).inverse() * TruePose(keyframe.t_ns);
       m.information = Eigen::Matrix<double, 6, 6>::Identity() * 1e8;
-      m.source = "fake";
       out.relative_poses.push_back(m);
       out.outcomes.push_back("measured");
       out.log_rows.push_back(std::to_string(keyframe.t_ns) + "," + std::to_string(*previous_));

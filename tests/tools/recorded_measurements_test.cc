@@ -47,7 +47,7 @@ std::vector<RecordedKeyframe> Keyframes() {
   icp.T_from_to = Pose(-0.1, 0.5);
   icp.information = Eigen::Matrix<double, 6, 6>::Identity() * 1e4;
   icp.information(2, 4) = icp.information(4, 2) = 3.0;
-  icp.source = "icp";
+  icp.loop_closure = true;
   icp.T_world_from = Pose(0.2, -1.0);
   a.input.relative_poses = {icp};
   a.estimate.emplace();
@@ -109,7 +109,8 @@ void ExpectSame(const RecordedKeyframe& a, const RecordedKeyframe& b) {
     EXPECT_EQ(x.t_to_ns, y.t_to_ns);
     ExpectPoseEq(x.T_from_to, y.T_from_to);
     EXPECT_EQ(x.information, y.information);
-    EXPECT_EQ(x.source, y.source);
+    EXPECT_EQ(x.producer, y.producer);
+    EXPECT_EQ(x.loop_closure, y.loop_closure);
     ASSERT_EQ(x.T_world_from.has_value(), y.T_world_from.has_value());
     if (x.T_world_from) ExpectPoseEq(*x.T_world_from, *y.T_world_from);
   }
@@ -145,12 +146,12 @@ TEST(RecordedMeasurementsTest, CorruptFieldsAreInputErrorsWithTheirOffset) {
   magic[0] = 'X';
   EXPECT_THROW(DecodeKeyframes(magic, "k"), core::InputError);
   std::string version = good;
-  version[8] = 2;
+  version[8] = 1;
   try {
     DecodeKeyframes(version, "keyframes.bin");
-    FAIL() << "version 2 was read";
+    FAIL() << "version 1 was read";
   } catch (const core::InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("keyframes.bin: format version 2"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("keyframes.bin: format version 1"), std::string::npos)
         << e.what();
   }
   // The first keyframe's estimate flag (after magic, version, count and t_ns).
@@ -166,6 +167,31 @@ TEST(RecordedMeasurementsTest, CorruptFieldsAreInputErrorsWithTheirOffset) {
   std::vector<RecordedKeyframe> keyframes = Keyframes();
   keyframes[1].input.t_ns = keyframes[0].input.t_ns;
   EXPECT_THROW(DecodeKeyframes(EncodeKeyframes(keyframes), "k"), core::InputError);
+}
+
+// The pose-constraint kinds are tagged sections: a file whose keyframe has none reads as
+// holding no relative poses, an unknown kind is refused with its offset.
+TEST(RecordedMeasurementsTest, PoseConstraintSectionsAreTagged) {
+  RecordedKeyframe keyframe;
+  keyframe.input.t_ns = 5;
+  std::string bytes = EncodeKeyframes({keyframe});
+  // Header 16 bytes; t_ns, three flags, time offset, two counts: 8 + 1 + 1 + 8 + 1 + 4 + 4.
+  const size_t sections_at = 16 + 27;
+  ASSERT_EQ(bytes.size(), sections_at + 1 + 1 + 4 + 4);  // one section: relative poses, 0
+  std::string unknown = bytes;
+  unknown[sections_at + 1] = 7;
+  try {
+    DecodeKeyframes(unknown, "keyframes.bin");
+    FAIL() << "kind 7 was read";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("pose-constraint kind 7 (expected 0 to 0) at byte " +
+                                         std::to_string(sections_at + 1)),
+              std::string::npos)
+        << e.what();
+  }
+  std::string none = bytes.substr(0, sections_at + 1);
+  none[sections_at] = 0;
+  EXPECT_TRUE(DecodeKeyframes(none, "k").at(0).input.relative_poses.empty());
 }
 
 TEST(RecordedMeasurementsTest, FolderRoundTripKeepsTheRigExactly) {

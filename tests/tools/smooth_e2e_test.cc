@@ -12,6 +12,7 @@
 #include "tests/support/test_data.h"
 #include "tests/tools/run_support.h"
 #include "tools/g2o_pose_graph.h"
+#include "tools/recorded_measurements.h"
 
 namespace perch::tools {
 namespace {
@@ -57,7 +58,7 @@ TEST(SmoothE2eTest, RecordedRunSmoothsAgainWithAnyBackend) {
             kExitOk);
   ASSERT_TRUE(fs::exists(run / "measurements" / "manifest.json"));
   const nlohmann::json manifest = test::ReadJson(run / "measurements" / "manifest.json");
-  EXPECT_EQ(manifest["version"], 1);
+  EXPECT_EQ(manifest["version"], kMeasurementsVersion);
   EXPECT_GT(manifest["keyframes"].get<int>(), 20);
 
   // The run's own backend reproduces its batch result.
