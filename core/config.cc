@@ -212,6 +212,27 @@ bool ConfigReader::EnterSection(const char* key) {
   return true;
 }
 
+std::optional<size_t> ConfigReader::EnterList(const char* key) {
+  const YAML::Node node = state_->Find(key);
+  if (!node.IsDefined() || node.IsNull()) return std::nullopt;
+  if (!node.IsSequence()) {
+    state_->Fail(node.Mark(), state_->Path(key),
+                 std::string("expected a list, got ") + NodeKind(node));
+  }
+  return node.size();
+}
+
+void ConfigReader::EnterListItem(const char* key, size_t index) {
+  const YAML::Node map = state_->frames.back().node;  // const: operator[] inserts nothing
+  const YAML::Node item = map[key][index];
+  const std::string path = state_->Path(key) + "[" + std::to_string(index) + "]";
+  if (!item.IsMap()) {
+    state_->Fail(item.Mark(), path, std::string("expected a mapping, got ") + NodeKind(item));
+  }
+  state_->marks[path] = item.Mark();
+  state_->frames.push_back({item, path + ".", {}});
+}
+
 void ConfigReader::LeaveSection() {
   state_->CheckUnknownKeys();
   state_->frames.pop_back();
@@ -297,6 +318,11 @@ void ConfigWriter::BeginSection(const char* key) {
   state_->out << YAML::Key << key << YAML::Value << YAML::BeginMap;
 }
 void ConfigWriter::EndSection() { state_->out << YAML::EndMap; }
+void ConfigWriter::BeginList(const char* key) {
+  state_->out << YAML::Key << key << YAML::Value << YAML::BeginSeq;
+}
+void ConfigWriter::BeginListItem() { state_->out << YAML::BeginMap; }
+void ConfigWriter::EndList() { state_->out << YAML::EndSeq; }
 
 std::string ConfigWriter::Finish() {
   state_->out << YAML::EndMap;

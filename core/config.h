@@ -30,6 +30,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -94,6 +95,20 @@ class ConfigReader {
     LeaveSection();
   }
 
+  // A list of mappings; a layer that sets it replaces the whole list.
+  template <class Config, std::enable_if_t<internal::IsConfigSection<Config>::value, int> = 0>
+  void operator()(const char* key, std::vector<Config>& sections) {
+    const std::optional<size_t> n = EnterList(key);
+    if (!n) return;
+    std::vector<Config> parsed(*n);
+    for (size_t i = 0; i < *n; ++i) {
+      EnterListItem(key, i);
+      parsed[i].Visit(*this);
+      LeaveSection();
+    }
+    sections = std::move(parsed);
+  }
+
   // An enum field stored as one of the given names.
   template <class Enum>
   void Choice(const char* key, Enum& value,
@@ -124,6 +139,9 @@ class ConfigReader {
     return out;
   }
   bool EnterSection(const char* key);
+  // The length of the list at `key` (nullopt when absent); then each item in turn.
+  std::optional<size_t> EnterList(const char* key);
+  void EnterListItem(const char* key, size_t index);
   void LeaveSection();
   void FinishRoot();
   bool ReadChoiceName(const char* key, const std::vector<std::string>& names, std::string* name);
@@ -153,6 +171,17 @@ class ConfigWriter {
     EndSection();
   }
 
+  template <class Config, std::enable_if_t<internal::IsConfigSection<Config>::value, int> = 0>
+  void operator()(const char* key, const std::vector<Config>& sections) {
+    BeginList(key);
+    for (const Config& section : sections) {
+      BeginListItem();
+      const_cast<Config&>(section).Visit(*this);
+      EndSection();
+    }
+    EndList();
+  }
+
   template <class Enum>
   void Choice(const char* key, const Enum& value,
               const std::vector<std::pair<const char*, Enum>>& names) {
@@ -168,6 +197,9 @@ class ConfigWriter {
   struct State;
   void BeginSection(const char* key);
   void EndSection();
+  void BeginList(const char* key);
+  void BeginListItem();
+  void EndList();
 
   std::unique_ptr<State> state_;
 };

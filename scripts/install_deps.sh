@@ -8,6 +8,7 @@ PACKAGES=(
   libeigen3-dev libceres-dev libgoogle-glog-dev libgflags-dev libsuitesparse-dev
   libopencv-dev libpcl-dev libopengv-dev
   libyaml-cpp-dev libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
+  slurm-wlm munge  # perch study --scheduler slurm and its single-node test cluster
 )
 
 missing=()

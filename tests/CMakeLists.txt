@@ -42,3 +42,9 @@ if(CLANG_FORMAT)
   add_test(NAME clang_format COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)
   set_tests_properties(clang_format PROPERTIES LABELS unit)
 endif()
+
+# perch study runs its cells as child processes of the perch executable.
+foreach(target tools_study_e2e_test tools_study_slurm_e2e_test)
+  add_dependencies(${target} perch)
+  target_compile_definitions(${target} PRIVATE PERCH_BINARY="$<TARGET_FILE:perch>")
+endforeach()

@@ -19,6 +19,8 @@ enum ExitCode : int {
   kExitOutputError = 5,    // an output could not be written
 };
 
+inline constexpr const char* kPerchVersion = "0.1.0";
+
 using CommandRunner = std::function<int()>;
 
 // Runs a chosen subcommand, printing an error and mapping exceptions to exit codes.
@@ -30,5 +32,6 @@ void AddSimulateCommand(CLI::App& app, CommandRunner* run);
 void AddRunCommand(CLI::App& app, CommandRunner* run);
 void AddLandingCommand(CLI::App& app, CommandRunner* run);
 void AddSmoothCommand(CLI::App& app, CommandRunner* run);
+void AddStudyCommand(CLI::App& app, CommandRunner* run);
 
 }  // namespace perch::tools

@@ -3,6 +3,7 @@
 #include <glog/logging.h>
 
 #include <iostream>
+#include <string>
 
 #include "tools/command.h"
 
@@ -13,7 +14,7 @@ int main(int argc, char** argv) {
 
   CLI::App app{"perch: factor-graph SLAM backend and landing-zone mapper for small UAVs"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "perch 0.1.0");
+  app.set_version_flag("--version", std::string("perch ") + kPerchVersion);
   CommandRunner run;
   AddInfoCommand(app, &run);
   AddEvalCommand(app, &run);
@@ -21,6 +22,7 @@ int main(int argc, char** argv) {
   AddRunCommand(app, &run);
   AddLandingCommand(app, &run);
   AddSmoothCommand(app, &run);
+  AddStudyCommand(app, &run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -7,91 +7,17 @@
 
 #include "core/error.h"
 #include "core/image_io.h"
+#include "tools/plot_drawing.h"
 
 namespace perch::tools {
 namespace {
 
+// The drawing helpers shared by the plot files.
+using namespace plot;  // NOLINT(build/namespaces)
+
 constexpr int kWidth = 1800;
 constexpr int kHeight = 860;
-constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
-constexpr int kSubpixelBits = 4;
-const cv::Scalar kWhite(255, 255, 255);
-const cv::Scalar kText(30, 30, 30);
-const cv::Scalar kGrid(225, 225, 225);
 const cv::Scalar kGroundTruth(40, 40, 40);
-
-// Matplotlib's "tab10" colours (BGR) without grey, which marks the ground truth.
-cv::Scalar SeriesColor(size_t index) {
-  static const cv::Scalar kColors[] = {{180, 119, 31},  {14, 127, 255},  {44, 160, 44},
-                                       {40, 39, 214},   {189, 103, 148}, {75, 86, 140},
-                                       {194, 119, 227}, {34, 189, 188},  {207, 190, 23}};
-  return kColors[index % (sizeof(kColors) / sizeof(kColors[0]))];
-}
-
-struct Range {
-  double lo = 0.0;
-  double hi = 1.0;
-  double span() const { return hi - lo; }
-};
-
-// Maps data coordinates into a pixel rectangle (y up).
-struct Axes {
-  cv::Rect area;
-  Range x;
-  Range y;
-
-  cv::Point2d ToPixel(double u, double v) const {
-    return {area.x + (u - x.lo) / x.span() * area.width,
-            area.y + area.height - (v - y.lo) / y.span() * area.height};
-  }
-};
-
-// 1, 2 or 5 times a power of ten, giving about `target` intervals over `span`.
-double NiceStep(double span, int target) {
-  const double raw = span / target;
-  const double magnitude = std::pow(10.0, std::floor(std::log10(raw)));
-  for (const double factor : {1.0, 2.0, 5.0}) {
-    if (factor * magnitude >= raw) return factor * magnitude;
-  }
-  return 10.0 * magnitude;
-}
-
-std::string FormatTick(double value, double step) {
-  const int decimals = std::max(0, static_cast<int>(-std::floor(std::log10(step) + 1e-9)));
-  char text[32];
-  std::snprintf(text, sizeof(text), "%.*f", decimals,
-                std::abs(value) < 0.5 * step * 1e-6 ? 0.0 : value);
-  return text;
-}
-
-void PutText(cv::Mat* image, const std::string& text, cv::Point origin, double scale,
-             const cv::Scalar& color = kText, int thickness = 1) {
-  cv::putText(*image, text, origin, kFont, scale, color, thickness, cv::LINE_AA);
-}
-
-cv::Size TextSize(const std::string& text, double scale, int thickness = 1) {
-  int baseline = 0;
-  return cv::getTextSize(text, kFont, scale, thickness, &baseline);
-}
-
-void PutCentered(cv::Mat* image, const std::string& text, cv::Point center, double scale,
-                 int thickness = 1) {
-  const cv::Size size = TextSize(text, scale, thickness);
-  PutText(image, text, {center.x - size.width / 2, center.y + size.height / 2}, scale, kText,
-          thickness);
-}
-
-// Text turned 90 degrees counter-clockwise, centred on `center` (for y-axis labels).
-void PutVertical(cv::Mat* image, const std::string& text, cv::Point center, double scale) {
-  const cv::Size size = TextSize(text, scale);
-  cv::Mat label(size.height + 8, size.width + 4, CV_8UC3, kWhite);
-  PutText(&label, text, {2, size.height + 2}, scale);
-  cv::rotate(label, label, cv::ROTATE_90_COUNTERCLOCKWISE);
-  const cv::Rect target(center.x - label.cols / 2, center.y - label.rows / 2, label.cols,
-                        label.rows);
-  cv::Mat roi = (*image)(target & cv::Rect(0, 0, image->cols, image->rows));
-  cv::min(roi, label(cv::Rect(0, 0, roi.cols, roi.rows)), roi);  // dark text over white
-}
 
 // Splits a polyline into dashes of `on` pixels separated by gaps of `off` pixels.
 std::vector<std::vector<cv::Point2d>> Dashes(const std::vector<cv::Point2d>& points, double on,
@@ -125,15 +51,12 @@ void DrawPath(cv::Mat* image, const Axes& axes, const std::vector<cv::Point2d>& 
   if (points.size() < 2) return;
   const std::vector<std::vector<cv::Point2d>> pieces =
       dashed ? Dashes(points, 12.0, 7.0) : std::vector<std::vector<cv::Point2d>>{points};
-  const double unit = 1 << kSubpixelBits;
+  const cv::Point2d origin(axes.area.x, axes.area.y);
   std::vector<std::vector<cv::Point>> fixed;
   for (const auto& piece : pieces) {
     if (piece.size() < 2) continue;
     fixed.emplace_back();
-    for (const cv::Point2d& p : piece) {
-      fixed.back().emplace_back(static_cast<int>(std::lround((p.x - axes.area.x) * unit)),
-                                static_cast<int>(std::lround((p.y - axes.area.y) * unit)));
-    }
+    for (const cv::Point2d& p : piece) fixed.back().push_back(ToFixed(p - origin));
   }
   cv::Mat clip = (*image)(axes.area);
   cv::polylines(clip, fixed, false, color, thickness, cv::LINE_AA, kSubpixelBits);
@@ -143,22 +66,8 @@ void DrawPath(cv::Mat* image, const Axes& axes, const std::vector<cv::Point2d>& 
 void DrawAxes(cv::Mat* image, const Axes& axes, const std::string& x_label,
               const std::string& y_label, const std::string& title, double x_step, double y_step) {
   const cv::Rect& a = axes.area;
-  for (double u = std::ceil(axes.x.lo / x_step) * x_step; u <= axes.x.hi + 1e-9 * x_step;
-       u += x_step) {
-    const int px = static_cast<int>(std::lround(axes.ToPixel(u, 0).x));
-    cv::line(*image, {px, a.y}, {px, a.y + a.height}, kGrid, 1, cv::LINE_AA);
-    cv::line(*image, {px, a.y + a.height}, {px, a.y + a.height + 6}, kText, 1, cv::LINE_AA);
-    PutCentered(image, FormatTick(u, x_step), {px, a.y + a.height + 22}, 0.55);
-  }
-  for (double v = std::ceil(axes.y.lo / y_step) * y_step; v <= axes.y.hi + 1e-9 * y_step;
-       v += y_step) {
-    const int py = static_cast<int>(std::lround(axes.ToPixel(0, v).y));
-    cv::line(*image, {a.x, py}, {a.x + a.width, py}, kGrid, 1, cv::LINE_AA);
-    cv::line(*image, {a.x - 6, py}, {a.x, py}, kText, 1, cv::LINE_AA);
-    const std::string tick = FormatTick(v, y_step);
-    const cv::Size size = TextSize(tick, 0.55);
-    PutText(image, tick, {a.x - 10 - size.width, py + size.height / 2}, 0.55);
-  }
+  DrawXTicks(image, axes, TicksEvery(axes.x, x_step));
+  DrawYTicks(image, axes, TicksEvery(axes.y, y_step));
   cv::rectangle(*image, a, kText, 1, cv::LINE_AA);
   PutCentered(image, x_label, {a.x + a.width / 2, a.y + a.height + 52}, 0.65);
   PutVertical(image, y_label, {a.x - 72, a.y + a.height / 2}, 0.65);

@@ -245,6 +245,47 @@ TEST(ConfigTest, SetAssignmentsOverrideTheFileInOrder) {
   }
 }
 
+struct StudyLikeConfig {
+  std::vector<SolverConfig> solvers;
+  template <class V>
+  void Visit(V& v) {
+    v("solvers", solvers);
+  }
+  void Validate() const {
+    for (size_t i = 0; i < solvers.size(); ++i) {
+      ValidateSection("solvers[" + std::to_string(i) + "]", solvers[i]);
+    }
+  }
+};
+
+TEST(ConfigTest, ListsOfSectionsReadWriteAndPointAtTheItem) {
+  StudyLikeConfig config;
+  ApplyConfigYaml("solvers:\n  - {type: sparse}\n  - max_iterations: 3\n", "s.yaml", &config);
+  ASSERT_EQ(config.solvers.size(), 2u);
+  EXPECT_EQ(config.solvers[0].type, Solver::kSparse);
+  EXPECT_EQ(config.solvers[0].max_iterations, 8);  // item defaults
+  EXPECT_EQ(config.solvers[1].max_iterations, 3);
+  StudyLikeConfig again;
+  ApplyConfigYaml(ConfigToYaml(config), "written", &again);
+  ASSERT_EQ(again.solvers.size(), 2u);
+  EXPECT_EQ(again.solvers[1].max_iterations, 3);
+  const auto error = [](const std::string& yaml) {
+    StudyLikeConfig c;
+    try {
+      ApplyConfigYaml(yaml, "s.yaml", &c);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error("solvers:\n  - {max_iterations: 2}\n  - {max_iterations: 0}\n"),
+            "s.yaml:3:22: solvers[1].max_iterations: must be positive (got 0)");
+  EXPECT_EQ(error("solvers:\n  - {max_iteration: 2}\n"),
+            "s.yaml:2:6: solvers[0].max_iteration: unknown key (did you mean 'max_iterations'?)");
+  EXPECT_EQ(error("solvers: 3\n"), "s.yaml:1:10: solvers: expected a list, got a scalar");
+  EXPECT_EQ(error("solvers: [3]\n"), "s.yaml:1:11: solvers[0]: expected a mapping, got a scalar");
+}
+
 TEST(ConfigTest, EditDistance) {
   EXPECT_EQ(EditDistance("kitten", "sitting"), 3u);
   EXPECT_EQ(EditDistance("", "abc"), 3u);
