@@ -1,6 +1,6 @@
 # Drift of the shipped pipelines over 10 simulated 30 s surveys (seeds 1-10):
 #   build/bin/perch study run configs/studies/drift.yaml --out runs/drift -j 2
-# About 6 minutes on 2 cores; docs/study.md has the results. Paths are relative to this file.
+# About 10 minutes on 2 cores; docs/study.md has the results. Paths are relative to this file.
 name: drift
 flights:
   - {name: survey30, scenario: ../sim/survey.yaml, duration_s: 30, seed_range: [1, 10]}
