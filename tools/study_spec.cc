@@ -61,6 +61,8 @@ void StudySweepConfig::Validate() const {
 
 void StudyFlightConfig::Validate() const {
   RequireConfig(IsPlainName(name), "name", "needs a name without '/', '~' or spaces");
+  RequireConfig(group.empty() || IsPlainName(group), "group",
+                "needs a name without '/', '~' or spaces");
   RequireConfig(scenario.empty() != dataset.empty(), "scenario",
                 "give either a scenario (perch simulate config) or a dataset");
   RequireConfig(seed_range.empty() || (seed_range.size() == 2 && seed_range[0] <= seed_range[1]),
@@ -135,7 +137,8 @@ StudySpec LoadStudySpec(const fs::path& path, const std::vector<std::string>& as
   for (const StudyFlightConfig& entry : spec.config.flights) {
     if (!entry.dataset.empty()) {
       StudyFlight flight;
-      flight.id = flight.group = entry.name;
+      flight.id = entry.name;
+      flight.group = entry.group.empty() ? entry.name : entry.group;
       flight.dataset = Resolve(base, entry.dataset);
       RequireExists(flight.dataset, "flight '" + entry.name + "': dataset");
       spec.flights.push_back(flight);
@@ -143,11 +146,12 @@ StudySpec LoadStudySpec(const fs::path& path, const std::vector<std::string>& as
     }
     const fs::path scenario = Resolve(base, entry.scenario);
     RequireExists(scenario, "flight '" + entry.name + "': scenario");
-    for (const auto& [group, set] : Variants(entry.name, entry.set, entry.sweep)) {
+    const std::string group = entry.group.empty() ? entry.name : entry.group;
+    for (const auto& [id, set] : Variants(entry.name, entry.set, entry.sweep)) {
       for (int seed : Seeds(entry)) {
         StudyFlight flight;
-        flight.id = group + "-s" + std::to_string(seed);
-        flight.group = group;
+        flight.id = id + "-s" + std::to_string(seed);
+        flight.group = group + id.substr(entry.name.size());  // with the sweep value
         flight.scenario = scenario;
         flight.seed = seed;
         flight.duration_s = entry.duration_s;

@@ -7,7 +7,7 @@
 //     - {name: short, scenario: ../sim/survey.yaml, duration_s: 30, seeds: [1, 2, 3]}
 //     - {name: alt, scenario: ../sim/survey.yaml, seed_range: [1, 5],
 //        sweep: {key: flight.altitude_m, values: ["3", "6", "12"]}}
-//     - {name: euroc, dataset: ../../../shared/data/euroc/V1_01_easy_micro}
+//     - {name: v101, group: euroc, dataset: ../../../shared/data/euroc/V1_01_easy_micro}
 //   pipelines:                     # perch run configs, with --set overrides or a sweep
 //     - {name: vo, config: ../vo.yaml}
 //     - {name: icp, config: ../vio_icp.yaml,
@@ -42,6 +42,9 @@ struct StudySweepConfig {
 
 struct StudyFlightConfig {
   std::string name;
+  // Flights with the same group are summarized and compared together (several recorded
+  // datasets, say); empty: the name.
+  std::string group;
   std::string scenario;  // a perch simulate config, or
   std::string dataset;   // a recorded EuRoC/ASL dataset (no seeds)
   std::vector<int> seeds;
@@ -53,6 +56,7 @@ struct StudyFlightConfig {
   template <class V>
   void Visit(V& v) {
     v("name", name);
+    v("group", group);
     v("scenario", scenario);
     v("dataset", dataset);
     v("seeds", seeds);
@@ -124,7 +128,7 @@ struct StudySpecConfig {
 // One flight of the study: a scenario at one seed (and sweep value), or a dataset.
 struct StudyFlight {
   std::string id;     // unique, a folder name: short-s3, alt[flight.altitude_m=6]-s1, euroc
-  std::string group;  // the entry and sweep value, without the seed: what seeds average over
+  std::string group;  // the entry's group and sweep value, without the seed: what seeds average over
   std::filesystem::path scenario;
   std::filesystem::path dataset;
   int seed = 0;

@@ -67,14 +67,18 @@ repetitions: 2
   EXPECT_EQ(spec.cells.back().id, "b[flight.altitude_m=8]-s3~icp[k.x=1e-2]~r2");
 }
 
-TEST(StudySpecTest, RecordedDatasetsAreOneFlightEach) {
+TEST(StudySpecTest, RecordedDatasetsAreOneFlightEachAndMayShareAGroup) {
   const fs::path path = WriteSpec(
-      "flights: [{name: d, dataset: .}]\n"
+      "flights: [{name: d, dataset: .}, {name: e, group: g, dataset: .},\n"
+      "          {name: f, group: g, dataset: .}]\n"
       "pipelines: [{name: p, config: pipeline.yaml}]\n");
   const StudySpec spec = LoadStudySpec(path);
-  ASSERT_EQ(spec.flights.size(), 1u);
+  ASSERT_EQ(spec.flights.size(), 3u);
   EXPECT_EQ(spec.flights[0].id, "d");
-  EXPECT_EQ(spec.cells.size(), 1u);
+  EXPECT_EQ(spec.flights[0].group, "d");
+  EXPECT_EQ(spec.flights[2].id, "f");
+  EXPECT_EQ(spec.flights[2].group, "g");  // summarized with e
+  EXPECT_EQ(spec.cells.size(), 3u);
 }
 
 TEST(StudySpecTest, BadSpecsNameTheKeyAndPosition) {
