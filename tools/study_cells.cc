@@ -4,6 +4,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -175,6 +176,14 @@ void ReadMetrics(const fs::path& run, CellRecord* record) {
     if (estimate.value("label", "") != "keyframes") continue;
     take("keyframe_rpe_m", estimate, {"rpe", "translation_m", "rmse"});
     take("keyframe_drift_pc", estimate, {"drift", "translation_percent"});
+    const Json& ate = estimate.at("ate");
+    if (ate.contains("t_ns") && ate.contains("translation_errors_m")) {
+      const auto t_ns = ate["t_ns"].get<std::vector<int64_t>>();
+      const auto errors = ate["translation_errors_m"].get<std::vector<double>>();
+      for (size_t i = 0; i < std::min(t_ns.size(), errors.size()); ++i) {
+        record->keyframe_errors.push_back({(t_ns[i] - t_ns[0]) * 1e-9, errors[i]});
+      }
+    }
     if (!estimate.contains("drift")) continue;
     for (const Json& length : estimate["drift"].value("lengths", Json::array())) {
       record->drift_by_length[length.at("length_m").get<double>()] =
@@ -192,6 +201,7 @@ Json RecordJson(const CellRecord& record) {
           {"error", record.error},
           {"metrics", record.metrics},
           {"drift_by_length", drift},
+          {"keyframe_errors", record.keyframe_errors},
           {"wall_s", record.wall_s}};
 }
 
@@ -302,6 +312,8 @@ std::optional<CellRecord> ReadCellRecord(const fs::path& dir, const StudyCell& c
       record.drift_by_length[length.at("length_m").get<double>()] =
           length.at("translation_percent").get<double>();
     }
+    record.keyframe_errors =
+        json.at("keyframe_errors").get<std::vector<std::pair<double, double>>>();
     record.wall_s = json.at("wall_s").get<double>();
   } catch (const Json::exception& e) {
     throw core::InputError(path.string() + ": " + e.what());

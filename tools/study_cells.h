@@ -26,6 +26,9 @@ struct CellRecord {
   std::map<std::string, double> metrics;  // StudyMetricNames(); absent when not measured
   // Keyframe drift by segment length [m] -> translation [%] (KITTI devkit style).
   std::map<double, double> drift_by_length;
+  // Keyframe translation error [m] (after the run's alignment) by time since the first
+  // matched keyframe [s].
+  std::vector<std::pair<double, double>> keyframe_errors;
   double wall_s = 0.0;
 };
 

@@ -266,6 +266,43 @@ void WriteComparisons(const std::vector<ComparisonRow>& rows, const fs::path& re
   core::WriteFileAtomic(results / "comparisons.json", json.dump(2) + "\n");
 }
 
+// Keyframe ATE over time per pipeline: each seed's errors averaged in 1 s bins, then the
+// mean and range over seeds per bin.
+void WriteErrorOverTime(const StudySpec& spec, const Records& records, const std::string& group,
+                        const fs::path& results) {
+  LinePlot plot{group + ": keyframe ATE over time",
+                "time since the first keyframe [s]",
+                "keyframe translation error [m]",
+                {},
+                false};
+  for (size_t p = 0; p < spec.pipelines.size(); ++p) {
+    std::map<int, std::vector<double>> by_bin;  // bin -> per-seed means
+    for (int f : FlightsOf(spec, group)) {
+      const auto it = records.find({f, static_cast<int>(p)});
+      if (it == records.end()) continue;
+      std::map<int, std::pair<double, int>> bins;  // bin -> sum, count
+      for (const auto& [t_s, error] : it->second.front().keyframe_errors) {
+        auto& bin = bins[static_cast<int>(std::floor(t_s))];
+        bin.first += error;
+        ++bin.second;
+      }
+      for (const auto& [bin, sum] : bins) by_bin[bin].push_back(sum.first / sum.second);
+    }
+    LinePlotSeries series{spec.pipelines[p].id, {}, {}, {}, {}};
+    for (const auto& [bin, means] : by_bin) {
+      const Summary s = Summarize(means);
+      series.x.push_back(bin + 0.5);
+      series.y.push_back(s.mean);
+      series.y_low.push_back(s.min);
+      series.y_high.push_back(s.max);
+    }
+    if (!series.x.empty()) plot.series.push_back(series);
+  }
+  if (!plot.series.empty()) {
+    WriteLinePlot(plot, results / ("ate-over-time-" + FileSafe(group) + ".png"));
+  }
+}
+
 // A compared metric against each swept numeric parameter, one series per flight group.
 void WriteSweepPlots(const StudySpec& spec, const Records& records, const fs::path& results) {
   std::map<std::string, std::vector<int>> sweeps;  // entry name -> its pipelines
@@ -341,8 +378,10 @@ void WritePlots(const StudySpec& spec, const Records& records, const fs::path& r
       }
       if (!series.x.empty()) drift.series.push_back(series);
     }
-    if (!drift.series.empty())
+    if (!drift.series.empty()) {
       WriteLinePlot(drift, results / ("drift-" + FileSafe(group) + ".png"));
+    }
+    WriteErrorOverTime(spec, records, group, results);
   }
   WriteSweepPlots(spec, records, results);
 }

@@ -8,6 +8,7 @@
 //                                difference, bootstrap 95 % interval, wins, Wilcoxon p
 //   <metric>-<group>.png         box plots of the compared metrics per pipeline
 //   drift-<group>.png            keyframe drift [%] against segment length, mean and range
+//   ate-over-time-<group>.png    keyframe ATE over time, mean and range over seeds
 //   sweep-<pipeline>-<metric>.png  a compared metric against a swept numeric parameter
 // A flight group is a flight entry (and sweep value) over its seeds.
 

@@ -127,8 +127,9 @@ struct StudySpecConfig {
 
 // One flight of the study: a scenario at one seed (and sweep value), or a dataset.
 struct StudyFlight {
-  std::string id;     // unique, a folder name: short-s3, alt[flight.altitude_m=6]-s1, euroc
-  std::string group;  // the entry's group and sweep value, without the seed: what seeds average over
+  std::string id;  // unique, a folder name: short-s3, alt[flight.altitude_m=6]-s1, euroc
+  std::string
+      group;  // the entry's group and sweep value, without the seed: what seeds average over
   std::filesystem::path scenario;
   std::filesystem::path dataset;
   int seed = 0;

@@ -72,7 +72,9 @@ TEST_F(StudyE2eTest, RunsResumesAndReRunsLostCells) {
   ASSERT_EQ(comparisons.size(), 1u);
   EXPECT_EQ(comparisons[0]["pipeline"], "window[backend.window.size=6]");
   EXPECT_EQ(comparisons[0]["n"], 2);
-  EXPECT_TRUE(fs::exists(study / "results" / "keyframe_ate_m-short.png"));
+  for (const char* png : {"keyframe_ate_m-short.png", "ate-over-time-short.png"}) {
+    EXPECT_TRUE(fs::exists(study / "results" / png)) << png;
+  }
   EXPECT_TRUE(fs::exists(study / "results" / "summary.tex"));
 
   // A lost cell (a killed worker leaves no cell.json) is run again, the others are kept.
