@@ -220,6 +220,11 @@ void PrepareStudyFolder(const StudySpec& spec, const fs::path& dir) {
     }
     return;
   }
+  if (fs::exists(dir) && !fs::is_empty(dir)) {
+    throw core::InputError(dir.string() +
+                           " is not empty and holds no study.json: use a new or "
+                           "empty folder");
+  }
   std::error_code error;
   fs::create_directories(dir / "cells", error);
   if (error) throw core::OutputError("cannot create " + dir.string() + ": " + error.message());

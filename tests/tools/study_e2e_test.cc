@@ -96,6 +96,9 @@ TEST_F(StudyE2eTest, RunsResumesAndReRunsLostCells) {
       << "}]\n";
   EXPECT_THROW(Study({"run", (dir / "other.yaml").string(), "--out", study.string()}),
                core::InputError);
+  // So is a folder that is not a study's.
+  EXPECT_THROW(Study({"run", (dir / "other.yaml").string(), "--out", dir.string()}),
+               core::InputError);
 }
 
 }  // namespace
