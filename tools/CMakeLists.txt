@@ -2,7 +2,26 @@
 # it; main.cc only parses the command line.
 file(GLOB tool_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 list(REMOVE_ITEM tool_sources ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
-add_library(perch_tools STATIC ${tool_sources})
+
+# perch report's pages inline three.js, embedded here from the copy that
+# scripts/install_deps.sh vendors (nothing is fetched at build or view time).
+set(PERCH_THREE_DIR ${PROJECT_SOURCE_DIR}/third_party/three)
+set(three_files ${PERCH_THREE_DIR}/three.module.min.js ${PERCH_THREE_DIR}/OrbitControls.js
+  ${PERCH_THREE_DIR}/VERSION)
+foreach(file ${three_files})
+  if(NOT EXISTS ${file})
+    message(FATAL_ERROR "${file} is missing: run `bash scripts/install_deps.sh` to vendor "
+      "three.js (perch report's 3D view) into third_party/three/")
+  endif()
+endforeach()
+set(three_cc ${CMAKE_CURRENT_BINARY_DIR}/three_js.cc)
+add_custom_command(OUTPUT ${three_cc}
+  COMMAND ${CMAKE_COMMAND} -DTHREE_DIR=${PERCH_THREE_DIR} -DOUTPUT=${three_cc}
+    -P ${PROJECT_SOURCE_DIR}/cmake/EmbedThreeJs.cmake
+  DEPENDS ${three_files} ${PROJECT_SOURCE_DIR}/cmake/EmbedThreeJs.cmake
+  COMMENT "Embedding three.js from ${PERCH_THREE_DIR}" VERBATIM)
+
+add_library(perch_tools STATIC ${tool_sources} ${three_cc})
 target_include_directories(perch_tools PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(perch_tools PUBLIC
   perch::core perch::factors perch::backend perch::frontend perch::mapping perch::landing

@@ -33,5 +33,6 @@ void AddRunCommand(CLI::App& app, CommandRunner* run);
 void AddLandingCommand(CLI::App& app, CommandRunner* run);
 void AddSmoothCommand(CLI::App& app, CommandRunner* run);
 void AddStudyCommand(CLI::App& app, CommandRunner* run);
+void AddReportCommand(CLI::App& app, CommandRunner* run);
 
 }  // namespace perch::tools

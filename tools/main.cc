@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   AddLandingCommand(app, &run);
   AddSmoothCommand(app, &run);
   AddStudyCommand(app, &run);
+  AddReportCommand(app, &run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -11,6 +11,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "tools/html_report.h"
 #include "tools/study_cells.h"
 #include "tools/study_plots.h"
 #include "tools/study_stats.h"
@@ -178,7 +179,8 @@ void WriteCellsCsv(const StudySpec& spec, const fs::path& dir, const fs::path& p
   core::WriteFileAtomic(path, csv.str());
 }
 
-void WriteSummary(const std::vector<SummaryRow>& rows, const fs::path& results) {
+// Returns the rows as written to summary.json.
+Json WriteSummary(const std::vector<SummaryRow>& rows, const fs::path& results) {
   std::ostringstream csv, md, tex;
   Json json = Json::array();
   csv << "group,pipeline,metric,n,mean,std,median,min,max\n";
@@ -217,9 +219,11 @@ void WriteSummary(const std::vector<SummaryRow>& rows, const fs::path& results) 
   core::WriteFileAtomic(results / "summary.md", md.str());
   core::WriteFileAtomic(results / "summary.tex", tex.str());
   core::WriteFileAtomic(results / "summary.json", json.dump(2) + "\n");
+  return json;
 }
 
-void WriteComparisons(const std::vector<ComparisonRow>& rows, const fs::path& results) {
+// Returns the rows as written to comparisons.json.
+Json WriteComparisons(const std::vector<ComparisonRow>& rows, const fs::path& results) {
   std::ostringstream csv, md, tex;
   Json json = Json::array();
   const std::string header =
@@ -264,6 +268,7 @@ void WriteComparisons(const std::vector<ComparisonRow>& rows, const fs::path& re
   core::WriteFileAtomic(results / "comparisons.md", md.str());
   core::WriteFileAtomic(results / "comparisons.tex", tex.str());
   core::WriteFileAtomic(results / "comparisons.json", json.dump(2) + "\n");
+  return json;
 }
 
 // A compared metric against each swept numeric parameter, one series per flight group.
@@ -347,6 +352,47 @@ void WritePlots(const StudySpec& spec, const Records& records, const fs::path& r
   WriteSweepPlots(spec, records, results);
 }
 
+// report.html: the summary and comparison tables (from the rows of their JSON files) and
+// every plot of the results folder.
+void WriteHtml(const StudySpec& spec, const StudyProgress& progress, const Json& summary,
+               const Json& comparisons, const fs::path& results) {
+  std::string body = "<p>" + std::to_string(progress.ok) + " cells ok, " +
+                     std::to_string(progress.failed) + " failed, " +
+                     std::to_string(progress.pending) + " pending; baseline " +
+                     HtmlEscape(spec.pipelines[spec.baseline].id) + ".</p>\n<h2>Summary</h2>\n" +
+                     HtmlRowsTable(summary, "summary.json", "",
+                                   {{"group", "/group"},
+                                    {"pipeline", "/pipeline"},
+                                    {"metric", "/metric"},
+                                    {"n", "/n"},
+                                    {"mean", "/mean"},
+                                    {"std", "/std"},
+                                    {"median", "/median"},
+                                    {"min", "/min"},
+                                    {"max", "/max"}});
+  body += "<h2>Paired comparisons with the baseline</h2>\n" +
+          HtmlRowsTable(comparisons, "comparisons.json", "",
+                        {{"group", "/group"},
+                         {"pipeline", "/pipeline"},
+                         {"baseline", "/baseline"},
+                         {"metric", "/metric"},
+                         {"n", "/n"},
+                         {"mean diff", "/mean_difference"},
+                         {"95 % CI low", "/ci_low"},
+                         {"95 % CI high", "/ci_high"},
+                         {"median diff", "/median_difference"},
+                         {"wins", "/wins"},
+                         {"Wilcoxon p", "/wilcoxon_p"}});
+  std::vector<fs::path> plots;
+  for (const fs::directory_entry& entry : fs::directory_iterator(results)) {
+    if (entry.path().extension() == ".png") plots.push_back(entry.path());
+  }
+  std::sort(plots.begin(), plots.end());
+  body += "<h2>Plots</h2>\n";
+  for (const fs::path& plot : plots) body += HtmlPngFigure(plot, plot.filename().string());
+  core::WriteFileAtomic(results / "report.html", HtmlPage("perch study " + spec.config.name, body));
+}
+
 }  // namespace
 
 StudyProgress CountCells(const StudySpec& spec, const fs::path& dir) {
@@ -367,11 +413,12 @@ void CollectStudy(const StudySpec& spec, const fs::path& dir, std::ostream& out)
   WriteCellsCsv(spec, dir, results / "cells.csv");
   const std::vector<SummaryRow> summary = SummaryRows(spec, records);
   const std::vector<ComparisonRow> comparisons = ComparisonRows(spec, records);
-  WriteSummary(summary, results);
-  WriteComparisons(comparisons, results);
+  const Json summary_json = WriteSummary(summary, results);
+  const Json comparisons_json = WriteComparisons(comparisons, results);
   WritePlots(spec, records, results);
-
   const StudyProgress progress = CountCells(spec, dir);
+  WriteHtml(spec, progress, summary_json, comparisons_json, results);
+
   out << "study " << spec.config.name << ": " << progress.ok << " cells ok, " << progress.failed
       << " failed, " << progress.pending << " pending\n";
   for (const std::string& metric : spec.config.compare) {

@@ -9,6 +9,8 @@
 //   <metric>-<group>.png         box plots of the compared metrics per pipeline
 //   drift-<group>.png            keyframe drift [%] against segment length, mean and range
 //   sweep-<pipeline>-<metric>.png  a compared metric against a swept numeric parameter
+//   report.html                  the summary and comparison tables and the plots, one
+//                                self-contained page (tools/html_report.h)
 // A flight group is a flight entry (and sweep value) over its seeds.
 
 #include <filesystem>

@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "tests/support/test_data.h"
+#include "tests/tools/chromium_support.h"
 #include "tests/tools/run_support.h"
 #include "tools/command.h"
 
@@ -17,6 +18,26 @@ namespace perch::tools {
 namespace {
 
 namespace fs = std::filesystem;
+
+// results/report.html's cells hold summary.json's and comparisons.json's numbers, as
+// written and, when Chromium is installed, as the browser's DOM holds them; false when
+// Chromium is missing.
+bool ExpectReportHoldsTheSummary(const fs::path& results, const fs::path& work) {
+  const std::string html = test::ReadText(results / "report.html");
+  const std::vector<test::SourcedCell> cells = test::SourcedCells(html);
+  EXPECT_GE(cells.size(), 2u * 9u + 11u) << "two summary rows and a comparison";
+  test::ExpectCellsHoldTheJson(cells, results);
+  EXPECT_NE(html.find("<img alt=\"keyframe_ate_m-short.png\" src=\"data:image/png;base64,"),
+            std::string::npos);
+  if (!fs::exists(test::kChromium)) return false;
+  const test::ChromiumResult dom = test::RunChromium(results / "report.html", {"--dump-dom"}, work);
+  EXPECT_EQ(dom.status, 0) << dom.log;
+  EXPECT_EQ(test::ConsoleMessages(dom.log), std::vector<std::string>{});
+  const std::vector<test::SourcedCell> shown = test::SourcedCells(dom.out);
+  EXPECT_EQ(shown.size(), cells.size());
+  test::ExpectCellsHoldTheJson(shown, results);
+  return true;
+}
 
 class StudyE2eTest : public ::testing::Test {
  protected:
@@ -74,6 +95,7 @@ TEST_F(StudyE2eTest, RunsResumesAndReRunsLostCells) {
   EXPECT_EQ(comparisons[0]["n"], 2);
   EXPECT_TRUE(fs::exists(study / "results" / "keyframe_ate_m-short.png"));
   EXPECT_TRUE(fs::exists(study / "results" / "summary.tex"));
+  const bool in_browser = ExpectReportHoldsTheSummary(study / "results", dir);
 
   // A lost cell (a killed worker leaves no cell.json) is run again, the others are kept.
   const std::string trajectory = test::ReadText(good / "run" / "trajectory_keyframes.tum");
@@ -94,6 +116,10 @@ TEST_F(StudyE2eTest, RunsResumesAndReRunsLostCells) {
       << "}]\n";
   EXPECT_THROW(Study({"run", (dir / "other.yaml").string(), "--out", study.string()}),
                core::InputError);
+  if (!in_browser) {
+    GTEST_SKIP() << test::kChromium.string() << " is not installed: results/report.html was "
+                 << "checked as written, not in a browser (scripts/install_deps.sh installs it)";
+  }
 }
 
 }  // namespace
