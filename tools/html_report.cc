@@ -180,7 +180,9 @@ try {
                                         canvas.clientWidth, canvas.clientHeight].join(',');
   };
   if (document.readyState === 'complete') place(); else window.addEventListener('load', place);
-  status.textContent = 'Drawn with three.js ' + THREE.REVISION + '.';
+  const z = (value) => (value + Number(canvas.dataset.centerZ)).toFixed(2);
+  status.textContent = 'Colours: z from ' + z(zMin) + ' m (blue) to ' + z(zMax) +
+      ' m (red), the 2nd to 98th percentile. Drawn with three.js r' + THREE.REVISION + '.';
   document.body.dataset.view3d = 'ok';
 } catch (error) {
   status.textContent = 'The 3D view failed: ' + error.message;
@@ -195,13 +197,13 @@ std::string ViewSection(const fs::path& run_dir, RunReportStats* stats) {
   }
   std::ostringstream html;
   html << "<p>" << stats->shown_points << " of the " << stats->map_points
-       << " points of map.ply, coloured by height (blue low, red high), and the "
-       << stats->keyframes
+       << " points of map.ply, coloured by height, and the " << stats->keyframes
        << " keyframes' trajectory (white). Drag to orbit, scroll to zoom, right-drag to pan. "
           "Centred on ("
        << HtmlValueText(view.center.x()) << ", " << HtmlValueText(view.center.y()) << ", "
        << HtmlValueText(view.center.z()) << ") m.</p>\n"
-       << "<canvas id=\"view3d\" width=\"960\" height=\"540\"></canvas>\n"
+       << "<canvas id=\"view3d\" width=\"960\" height=\"540\" data-center-z=\""
+       << HtmlValueText(view.center.z()) << "\"></canvas>\n"
        << "<p id=\"view3d-status\">The 3D view needs JavaScript and WebGL.</p>\n"
        << "<script type=\"application/octet-stream\" id=\"map-points\">"
        << Base64(FloatBytes(view.points)) << "</script>\n"

@@ -5,7 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <fstream>
+#include <sstream>
 #include <string>
 
 #include "core/atomic_file.h"
@@ -13,6 +13,8 @@
 #include "core/trajectory_io.h"
 #include "mapping/ply_io.h"
 #include "tests/support/test_data.h"
+#include "tests/tools/run_support.h"
+#include "tools/command.h"
 
 namespace perch::tools {
 namespace {
@@ -106,6 +108,27 @@ TEST(HtmlReportTest, RefusesAFolderWithoutReportJson) {
   EXPECT_THROW(RunReportHtml(dir), core::InputError);
   core::WriteFileAtomic(dir / "report.json", "{not json");
   EXPECT_THROW(RunReportHtml(dir), core::InputError);
+}
+
+TEST(HtmlReportTest, ReportCommandExitsWithBadInputOnANonRunFolder) {
+  const fs::path dir = test::MakeTempDir();
+  std::ostringstream err;
+  const int code = RunCommand(
+      [&dir] { return test::RunPerch(AddReportCommand, "report", {dir.string()}); }, err);
+  EXPECT_EQ(code, kExitBadInput);
+  EXPECT_NE(err.str().find("is not a perch run folder"), std::string::npos) << err.str();
+  EXPECT_FALSE(fs::exists(dir / "report.html"));
+}
+
+TEST(HtmlReportTest, ReportCommandWritesWhereOutSays) {
+  const fs::path dir = test::MakeTempDir();
+  core::WriteFileAtomic(dir / "report.json", R"({"flight_s": 3.5})");
+  ASSERT_EQ(test::RunPerch(AddReportCommand, "report",
+                           {dir.string(), "--out", (dir / "page.html").string()}),
+            kExitOk);
+  EXPECT_NE(test::ReadText(dir / "page.html").find("data-ptr=\"/flight_s\">3.5</td>"),
+            std::string::npos);
+  EXPECT_NE(test::ReadText(dir / "page.html").find("No map.ply"), std::string::npos);
 }
 
 }  // namespace
