@@ -10,6 +10,8 @@
 //   drift-<group>.png            keyframe drift [%] against segment length, mean and range
 //   ate-over-time-<group>.png    keyframe ATE over time, mean and range over seeds
 //   sweep-<pipeline>-<metric>.png  a compared metric against a swept numeric parameter
+//   report.html                  the summary and comparison tables and the plots, one
+//                                self-contained page (tools/html_report.h)
 // A flight group is a flight entry (and sweep value) over its seeds.
 
 #include <filesystem>
