@@ -15,6 +15,7 @@ if [ ${#targets[@]} -eq 0 ]; then
     measurements_fuzz)
 fi
 
+bash scripts/install_deps.sh  # configure needs the vendored three.js
 cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
   -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
