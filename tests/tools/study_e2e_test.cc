@@ -93,8 +93,8 @@ TEST_F(StudyE2eTest, RunsResumesAndReRunsLostCells) {
   ASSERT_EQ(comparisons.size(), 1u);
   EXPECT_EQ(comparisons[0]["pipeline"], "window[backend.window.size=6]");
   EXPECT_EQ(comparisons[0]["n"], 2);
-  for (const char* png : {"keyframe_ate_m-short.png", "ate-over-time-short.png",
-                          "sweep-window-keyframe_ate_m.png"}) {
+  for (const char* png :
+       {"keyframe_ate_m-short.png", "ate-over-time-short.png", "sweep-window-keyframe_ate_m.png"}) {
     EXPECT_TRUE(fs::exists(study / "results" / png)) << png;
   }
   EXPECT_TRUE(fs::exists(study / "results" / "summary.tex"));
