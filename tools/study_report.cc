@@ -432,6 +432,12 @@ void WriteHtml(const StudySpec& spec, const StudyProgress& progress, const Json&
   core::WriteFileAtomic(results / "report.html", HtmlPage("perch study " + spec.config.name, body));
 }
 
+void RemoveOldPlots(const fs::path& results) {
+  for (const fs::directory_entry& entry : fs::directory_iterator(results)) {
+    if (entry.path().extension() == ".png") fs::remove(entry.path());
+  }
+}
+
 }  // namespace
 
 StudyProgress CountCells(const StudySpec& spec, const fs::path& dir) {
@@ -454,6 +460,7 @@ void CollectStudy(const StudySpec& spec, const fs::path& dir, std::ostream& out)
   const std::vector<ComparisonRow> comparisons = ComparisonRows(spec, records);
   const Json summary_json = WriteSummary(summary, results);
   const Json comparisons_json = WriteComparisons(comparisons, results);
+  RemoveOldPlots(results);  // report.html shows every plot in the folder
   WritePlots(spec, records, results);
   const StudyProgress progress = CountCells(spec, dir);
   WriteHtml(spec, progress, summary_json, comparisons_json, results);

@@ -111,6 +111,11 @@ TEST_F(StudyE2eTest, RunsResumesAndReRunsLostCells) {
   EXPECT_EQ(fs::last_write_time(kept), kept_time);
   EXPECT_EQ(test::ReadText(good / "run" / "trajectory_keyframes.tum"), trajectory);
   EXPECT_EQ(Study({"status", study.string()}), kExitOk);
+  // Collecting again replaces the plots: one left from an earlier collect is gone.
+  std::ofstream(study / "results" / "stale.png") << "not a plot";
+  EXPECT_EQ(Study({"collect", study.string()}), kExitOk);
+  EXPECT_FALSE(fs::exists(study / "results" / "stale.png"));
+  EXPECT_TRUE(fs::exists(study / "results" / "keyframe_ate_m-short.png"));
 
   // Another spec into the same folder is refused.
   std::ofstream(dir / "other.yaml")
