@@ -157,6 +157,15 @@ const Json* Find(const Json& json, std::initializer_list<const char*> path) {
   return node->is_number() ? node : nullptr;
 }
 
+// Rows {length_m, translation_percent}, as eval.json and cell.json write them.
+std::map<double, double> DriftByLength(const Json& rows) {
+  std::map<double, double> drift;
+  for (const Json& row : rows) {
+    drift[row.at("length_m").get<double>()] = row.at("translation_percent").get<double>();
+  }
+  return drift;
+}
+
 void ReadMetrics(const fs::path& run, CellRecord* record) {
   const Json report = ReadJsonFile(run / "report.json");
   const auto take = [&](const char* name, const Json& json,
@@ -184,10 +193,8 @@ void ReadMetrics(const fs::path& run, CellRecord* record) {
         record->keyframe_errors.push_back({(t_ns[i] - t_ns[0]) * 1e-9, errors[i]});
       }
     }
-    if (!estimate.contains("drift")) continue;
-    for (const Json& length : estimate["drift"].value("lengths", Json::array())) {
-      record->drift_by_length[length.at("length_m").get<double>()] =
-          length.at("translation_percent").get<double>();
+    if (estimate.contains("drift")) {
+      record->drift_by_length = DriftByLength(estimate["drift"].value("lengths", Json::array()));
     }
   }
 }
@@ -313,10 +320,7 @@ std::optional<CellRecord> ReadCellRecord(const fs::path& dir, const StudyCell& c
     record.ok = json.at("status") == "ok";
     record.error = json.at("error").get<std::string>();
     record.metrics = json.at("metrics").get<std::map<std::string, double>>();
-    for (const Json& length : json.at("drift_by_length")) {
-      record.drift_by_length[length.at("length_m").get<double>()] =
-          length.at("translation_percent").get<double>();
-    }
+    record.drift_by_length = DriftByLength(json.at("drift_by_length"));
     record.keyframe_errors =
         json.at("keyframe_errors").get<std::vector<std::pair<double, double>>>();
     record.wall_s = json.at("wall_s").get<double>();

@@ -271,6 +271,15 @@ Json WriteComparisons(const std::vector<ComparisonRow>& rows, const fs::path& re
   return json;
 }
 
+// A point of a line plot: the mean of `values` at x, with their range as the band.
+void AddMeanAndRange(double x, const std::vector<double>& values, LinePlotSeries* series) {
+  const Summary s = Summarize(values);
+  series->x.push_back(x);
+  series->y.push_back(s.mean);
+  series->y_low.push_back(s.min);
+  series->y_high.push_back(s.max);
+}
+
 // Keyframe ATE over time per pipeline: each seed's errors averaged in 1 s bins, then the
 // mean and range over seeds per bin.
 void WriteErrorOverTime(const StudySpec& spec, const Records& records, const std::string& group,
@@ -295,11 +304,7 @@ void WriteErrorOverTime(const StudySpec& spec, const Records& records, const std
     }
     LinePlotSeries series{spec.pipelines[p].id, {}, {}, {}, {}};
     for (const auto& [bin, means] : by_bin) {
-      const Summary s = Summarize(means);
-      series.x.push_back(bin + 0.5);
-      series.y.push_back(s.mean);
-      series.y_low.push_back(s.min);
-      series.y_high.push_back(s.max);
+      AddMeanAndRange(bin + 0.5, means, &series);
     }
     if (!series.x.empty()) plot.series.push_back(series);
   }
@@ -337,11 +342,7 @@ void WriteSweepPlots(const StudySpec& spec, const Records& records, const fs::pa
         for (size_t k = 0; k < pipelines.size(); ++k) {
           const std::vector<double> values = Values(spec, records, group, pipelines[k], metric);
           if (values.empty()) continue;
-          const Summary s = Summarize(values);
-          series.x.push_back(x[k]);
-          series.y.push_back(s.mean);
-          series.y_low.push_back(s.min);
-          series.y_high.push_back(s.max);
+          AddMeanAndRange(x[k], values, &series);
         }
         if (!series.x.empty()) plot.series.push_back(series);
       }
@@ -375,11 +376,7 @@ void WritePlots(const StudySpec& spec, const Records& records, const fs::path& r
       }
       LinePlotSeries series{spec.pipelines[p].id, {}, {}, {}, {}};
       for (const auto& [length, percents] : by_length) {
-        const Summary s = Summarize(percents);
-        series.x.push_back(length);
-        series.y.push_back(s.mean);
-        series.y_low.push_back(s.min);
-        series.y_high.push_back(s.max);
+        AddMeanAndRange(length, percents, &series);
       }
       if (!series.x.empty()) drift.series.push_back(series);
     }
